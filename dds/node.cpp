@@ -36,8 +36,18 @@ NodeRuntime::~NodeRuntime() {
 }
 
 void NodeRuntime::request_stop() {
-  stop_ = true;
+  {
+    std::lock_guard lk(stop_m_);
+    stop_ = true;
+  }
+  stop_cv_.notify_all();
   participant_->shutdown();
+}
+
+bool NodeRuntime::wait_for_stop(std::chrono::nanoseconds timeout) {
+  std::unique_lock lk(stop_m_);
+  stop_cv_.wait_for(lk, timeout, [&] { return stop_.load(); });
+  return stop_;
 }
 
 int run_node(int argc, char** argv, const NodeDescription& d,

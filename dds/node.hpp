@@ -8,8 +8,11 @@
 //   }
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -49,12 +52,16 @@ class NodeRuntime {
   bool stop_requested() const { return stop_; }
   /// Wakes every DDS wait of this node and makes stop_requested() true.
   void request_stop();
+  /// Sleeps until request_stop() or timeout (wall clock); returns stop_requested().
+  bool wait_for_stop(std::chrono::nanoseconds timeout);
 
  private:
   config::NodeArgs args_;
   config::Scenario scenario_;
   int domain_ = 0;
   std::atomic<bool> stop_{false};
+  std::mutex stop_m_;
+  std::condition_variable stop_cv_;
   std::unique_ptr<Participant> participant_;
   std::unique_ptr<HealthPublisher> health_;
   nlohmann::json metrics_ = nlohmann::json::object();
