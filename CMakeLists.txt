@@ -31,6 +31,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
+find_package(Pagmo REQUIRED)
 
 # Where installed binaries find the scenarios and QoS profiles (relative to bin/).
 set(UVMS_DATA_SUBDIR ${CMAKE_INSTALL_DATADIR}/uvms)
@@ -42,6 +43,7 @@ add_subdirectory(dds)
 add_subdirectory(observer)
 add_subdirectory(controller)
 add_subdirectory(plant)
+add_subdirectory(optimizer)
 add_subdirectory(sim)
 add_subdirectory(deploy)
 

@@ -12,6 +12,7 @@
 
 #include "config/control_section.hpp"
 #include "config/model_section.hpp"
+#include "config/optimizer_section.hpp"
 #include "config/plant_section.hpp"
 #include "config/schema.hpp"
 
@@ -142,6 +143,7 @@ struct Scenario {
   ControllerSection controller{};
   GainsSection gains{};
   ObserverSection observer{};
+  OptimizerSection optimizer{};
   DdsConfig dds{};
   std::vector<ProcessConfig> processes{};
 
@@ -171,6 +173,7 @@ void Visit(Archive& a, Scenario& s) {
   a.Field("controller", s.controller, {.help = "control law and loop"});
   a.Field("gains", s.gains, {.help = "default gains and their bounds"});
   a.Field("observer", s.observer, {.help = "nonlinear disturbance observer"});
+  a.Field("optimizer", s.optimizer, {.help = "online gains optimiser (DESIGN.md section 7)"});
   a.Field("dds", s.dds, {.help = "DDS settings"});
   a.Field("processes", s.processes, {.help = "processes to start, in start order"});
 }

@@ -17,6 +17,7 @@ add_subdirectory(observer)
 add_subdirectory(controller)
 add_subdirectory(dds)
 add_subdirectory(plant)
+add_subdirectory(optimizer)
 add_subdirectory(sim)
 
 add_executable(uvms-test-node support/test_node.cpp)

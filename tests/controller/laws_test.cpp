@@ -149,7 +149,12 @@ double ctc_deviation(double dt, const um::Terms& terms) {
   uvms::plant::Plant plant(m, m, po, uvms::plant::Disturbance::none(po.dt_ns), init);
   uvms::config::PlantSection ps;
   uc::ControlLaw law(m, uvms::config::ControlLaw::kCtc, {}, ps, terms);
-  const uc::GainSet g = uc::default_gains({});
+  // Slow gains (a 2 cm surge error at the defaults' p = 225 would need 25 kN): the property
+  // under test does not depend on them, only saturation must stay off.
+  uvms::config::GainsSection gs;
+  gs.p = {1, 1, 1, 1, 1, 1, 4, 4, 4, 4, 4, 4};
+  gs.v = {2, 2, 2, 2, 2, 2, 4, 4, 4, 4, 4, 4};
+  const uc::GainSet g = uc::default_gains(gs);
   law.set_gains(g);
   // Per-DOF exact discretisation of x' = [0 1; 0 0] x + [0; 1] a, a = -p e - v de held.
   Eigen::Matrix2d Ad;
