@@ -77,6 +77,7 @@ struct OptimizerSection {
   double kappa = 100;          ///< disturbance-rate bound of (20), reported only (N/s)
   int population = 50;         ///< pagmo algorithms' population
   double timeout_s = 10.0;     ///< lockstep: wall-clock wait for a late optimiser before degrading
+  bool seed_start = true;      ///< put the feasible Riccati seed among every solve's starts
   WolfPackSection wolf_pack{};
   CompareSection compare{};
   bool operator==(const OptimizerSection&) const = default;
@@ -98,6 +99,8 @@ void Visit(Archive& a, OptimizerSection& s) {
   a.Field("timeout_s", s.timeout_s,
           {.unit = "s", .min = 0, .max = 3600, .min_exclusive = true,
            .help = "wall-clock wait for a late optimiser's gains before degrading (keep the current gains)"});
+  a.Field("seed_start", s.seed_start,
+          {.help = "start every solve from the feasible Riccati seed too (false: a poor start, for tests)"});
   a.Field("wolf_pack", s.wolf_pack, {.help = "wolf_pack parameters (Table 4)"});
   a.Field("compare", s.compare, {.help = "uvms-optimizer compare (Case 2)"});
 }

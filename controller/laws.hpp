@@ -32,6 +32,10 @@ struct GainSet {
   double gamma = 0;
   std::uint64_t seq = 0;       ///< 0: the scenario's defaults
   std::uint32_t instance = 0;  ///< optimiser instance
+  std::uint64_t period = 0;    ///< lockstep solve period it belongs to
+  std::uint64_t state_seq = 0; ///< the state the solve started from
+  double cost = 0;             ///< the evaluation function's value
+  bool feasible = true;        ///< every constraint held at the solve's snapshot
   Mat12x2 K = Mat12x2::Zero(); ///< derived by derive_feedback()
 };
 
