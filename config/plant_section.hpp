@@ -94,7 +94,8 @@ void Visit(Archive& a, PlantSection& s) {
   a.Field("start_state_readers", s.start_state_readers,
           {.min = 0, .max = 64,
            .help = "uvms/state readers (controller, observer, recorder) to wait for, up to "
-                   "dds.discovery_timeout_s, before state 0 is published"});
+                   "dds.discovery_timeout_s, before state 0 is published; the optimiser "
+                   "instances are added to this count"});
 }
 
 }  // namespace uvms::config

@@ -9,6 +9,13 @@
 //   takes estimates again as soon as they come back.
 // realtime: a fixed-rate loop (absolute deadlines, next += period) on the newest state and
 //   the newest estimate; deadline misses are counted.
+// Gains (optimizer.instances > 0 and a law that takes optimised gains; controller/
+//   gains_selection.hpp): lockstep: at step n P + D wait (optimizer.timeout_s, wall clock) for
+//   every instance's message of period n and switch to the selected one; a late optimiser
+//   leaves the current gains in use (degraded: the period counts as a degraded step) and is
+//   polled without waiting until its messages come again. realtime: the selected newest
+//   message from the next step on. With no instances every message received is offered and
+//   switched in at its state_seq + D, nobody waits.
 // Both use control::Controller, as the in-process harness does.
 #include <algorithm>
 #include <cmath>
@@ -18,7 +25,9 @@
 #include <thread>
 
 #include "controller/controller.hpp"
+#include "controller/gains_selection.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/gains_message.hpp"
 #include "dds/node.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
@@ -82,6 +91,9 @@ class ControllerNode {
         uses_estimate_(uvms::control::law_traits(s_.controller.law).uses_estimate),
         // The plant's last state (t = duration) is not answered: the run's steps are 0..N-1.
         last_step_(static_cast<std::uint64_t>(std::llround(s_.duration_s / dt_))),
+        schedule_(uvms::control::gains_schedule(s_)),
+        instances_(uvms::control::gains_instances(s_)),
+        book_(instances_),
         gains_(rt.participant(), ud::topics::kGains, ud::topics::kGains.reader_all_profile),
         commands_(rt.participant(), ud::topics::kCommand),
         references_(rt.participant(), ud::topics::kReference) {
@@ -154,24 +166,14 @@ class ControllerNode {
     return nullptr;
   }
 
-  // Offers every gains message received to the controller (validation, switch step).
+  // Without optimiser instances: offers every gains message received to the controller
+  // (validation, switch at state_seq + D in lockstep, next step in realtime).
   void take_gains(std::uint64_t k) {
     gains_.take_all([&](const uvms::Gains& m) {
       if (m.vehicle() != s_.vehicle || !controller_ || !controller_->law().traits().optimised) {
         return;  // smc, pid and hinf_kleinman run on fixed gains
       }
-      uvms::control::GainSet g;
-      g.p = vec12(m.p());
-      g.v = vec12(m.v());
-      g.x11 = vec12(m.x11());
-      g.x12 = vec12(m.x12());
-      g.x22 = vec12(m.x22());
-      g.w1 = vec12(m.w1());
-      g.w2 = vec12(m.w2());
-      g.lambda = vec12(m.lambda());
-      g.gamma = m.gamma();
-      g.seq = m.seq();
-      g.instance = m.instance();
+      const uvms::control::GainSet g = ud::from_message(m);
       const std::uint64_t at =
           s_.clock == uvms::config::Clock::kLockstep
               ? m.state_seq() + static_cast<std::uint64_t>(s_.gains.delay_steps)
@@ -182,9 +184,65 @@ class ControllerNode {
     });
   }
 
+  void drain_gains() {
+    gains_.take_all([&](const uvms::Gains& m) {
+      if (m.vehicle() != s_.vehicle) return;
+      const uvms::control::GainSet g = ud::from_message(m);
+      if (optimizer_lost_ && g.period >= lost_period_) {
+        optimizer_lost_ = false;  // it is back: wait for it again from the next switch on
+        rt_.health().set_state(uvms::NODE_RUNNING, "optimiser gains back");
+      }
+      book_.add(g);
+    });
+  }
+
+  void offer(const uvms::control::GainSet& g, std::uint64_t at) {
+    if (controller_->offer_gains(g, at)) {
+      rt_.health().rejected_samples = controller_->stats().gains_rejected;
+    }
+  }
+
+  // With optimiser instances: the gains that switch in at step k (DESIGN.md section 3).
+  void select_gains(std::uint64_t k) {
+    if (s_.clock == uvms::config::Clock::kRealtime) {
+      drain_gains();
+      if (const auto g = book_.take_newest()) offer(*g, k + 1);
+      return;
+    }
+    const auto n = schedule_.period_switching_at(k);
+    if (!n) return;
+    const auto deadline =
+        Clock::now() + (optimizer_lost_ ? Clock::duration::zero() : seconds(s_.optimizer.timeout_s));
+    for (;;) {
+      drain_gains();
+      if (book_.complete(*n)) break;
+      const auto now = Clock::now();
+      if (now >= deadline || rt_.stop_requested()) break;
+      gains_.wait(std::min<Clock::duration>(deadline - now, 100ms));
+    }
+    if (!book_.complete(*n)) {
+      ++degraded_steps_;
+      ++gains_late_;
+      rt_.health().stale_inputs = degraded_steps_;
+      if (!optimizer_lost_) {
+        optimizer_lost_ = true;
+        lost_period_ = *n;
+        rt_.health().set_state(uvms::NODE_DEGRADED,
+                               "no optimiser gains for period " + std::to_string(*n) +
+                                   ": keeping the gains in use");
+      }
+    }
+    if (const auto g = book_.select_period(*n)) offer(*g, k);
+    book_.forget_before(*n + 1);
+  }
+
   void answer(const uvms::State& st, const Vec12* estimate) {
     if (!controller_) controller_.emplace(nominal_, s_, vec12(st.q()), dt_);
-    take_gains(st.seq());
+    if (instances_ > 0) {
+      select_gains(st.seq());
+    } else {
+      take_gains(st.seq());
+    }
     const uvms::model::Vec3 ee(st.ee_pose()[0], st.ee_pose()[1], st.ee_pose()[2]);
     const auto& out =
         controller_->step(st.seq(), vec12(st.q()), vec12(st.dq()), estimate, ee);
@@ -299,6 +357,7 @@ class ControllerNode {
       auto& m = rt_.metrics()["controller"];
       m["steps"] = c.steps;
       m["gains_rejected"] = c.gains_rejected;
+      m["gains_late_periods"] = gains_late_;
       m["invalid_steps"] = c.invalid_steps;
       m["static_torque_margin_min"] = controller_->generator().stats().min_static_torque_margin;
       m["static_torque_margin_joint"] = controller_->generator().stats().min_margin_joint + 1;
@@ -315,6 +374,11 @@ class ControllerNode {
   double dt_;
   bool uses_estimate_;
   std::uint64_t last_step_;
+  uvms::control::GainsSchedule schedule_;
+  int instances_;
+  uvms::control::GainsBook book_;
+  bool optimizer_lost_ = false;
+  std::uint64_t lost_period_ = 0, gains_late_ = 0;
   std::optional<ud::Reader<uvms::Estimate>> estimates_;
   ud::Reader<uvms::Gains> gains_;
   std::optional<ud::Reader<uvms::State>> states_;  // created once the other peers matched

@@ -8,7 +8,7 @@ endif()
 
 if(TARGET uvms_observer)
   add_executable(uvms-observer observer_node.cpp)
-  target_link_libraries(uvms-observer PRIVATE uvms_observer uvms_plant uvms_model_io uvms_node)
+  target_link_libraries(uvms-observer PRIVATE uvms_observer uvms_controller uvms_plant uvms_model_io uvms_node)
   uvms_target_defaults(uvms-observer)
   install(TARGETS uvms-observer RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

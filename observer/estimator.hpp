@@ -20,6 +20,9 @@ class Estimator {
   /// on a non-finite input the estimate stays as it was.
   NdoStatus step(const Vec12& q, const Vec12& dq, const Vec12& tau_applied_body);
 
+  /// Switches the observer bandwidths (gains from the optimiser), bumplessly at the last
+  /// state's dq (observer/ndo.hpp). kInvalidBandwidth: nothing changes.
+  NdoStatus set_bandwidth(const Vec12& lambda) { return ndo_.set_bandwidth(lambda); }
   /// Condition (22) and the discrete condition at (q, dq) with the gains in use.
   ConditionReport check(const Vec12& q, const Vec12& dq) { return ndo_.check(q, dq, dt_); }
 

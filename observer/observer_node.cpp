@@ -1,17 +1,23 @@
 // uvms-observer: the NDO as a DDS node (DESIGN.md sections 3 and 5).
 //
-//   reads  uvms/state (every sample, in order)
+//   reads  uvms/state (every sample, in order), uvms/gains (observer bandwidth)
 //   writes uvms/estimate (state_seq = the state it was computed from), uvms/health
 //
 // State k -> estimate k: the observer starts from state 0 (estimate 0 = 0) and steps to each
 // later state with the torque applied over the step that ended there, exactly as the
 // in-process harness does (observer::Estimator), so a lockstep run over DDS and the harness
 // agree bit for bit. No state within dds.liveness_timeout_s: health degraded, keep waiting.
-#include <atomic>
+// Bandwidths from the optimiser switch in as the controller's gains do (controller/
+// gains_selection.hpp: lockstep at state n P + D, waiting for the period's messages; realtime
+// the newest), bumplessly, before the step to that state. (The NDO step runs in this thread,
+// not in a DDS callback: waiting for gains inside the receive thread would block the
+// reception of those very gains.)
 #include <chrono>
 #include <optional>
 
+#include "controller/gains_selection.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/gains_message.hpp"
 #include "dds/node.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
@@ -41,88 +47,126 @@ int run(ud::NodeRuntime& rt) {
   const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
   const double dt = static_cast<double>(uvms::plant::plant_options(s.plant).dt_ns) * 1e-9;
 
+  ud::Reader<uvms::State> states(rt.participant(), ud::topics::kState,
+                                 ud::topics::kState.reader_all_profile);
   ud::Writer<uvms::Estimate> estimates(rt.participant(), ud::topics::kEstimate);
-  // Estimate 0 must reach the controller: match it before state 0 can arrive (the plant
-  // waits for its state readers, of which this is one). Without a controller, go on.
-  rt.health().set_state(uvms::NODE_RUNNING, "waiting for a uvms/estimate reader");
-  estimates.wait_for_readers(1, seconds(s.dds.discovery_timeout_s));
-
-  // Everything below is touched only by the reader's callback (serialised) until the reader
-  // is destroyed; the main thread reads the atomics.
-  std::optional<uvms::observer::Estimator> est;
-  uvms::Estimate out;
-  out.vehicle(s.vehicle);
-  std::uint64_t rejected = 0, gaps = 0, last_seq = 0, condition_failures = 0;
-  double min_margin22 = 1e300, max_discrete = 0;
-  std::atomic<std::uint64_t> steps{0};
-  std::atomic<std::int64_t> last_wall_ns{0};
-  constexpr std::uint64_t kCheckEvery = 100;  // the conditions at 10 Hz of simulated time
-  const auto wall_now = [] {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(
-               std::chrono::steady_clock::now().time_since_epoch())
-        .count();
+  ud::Reader<uvms::Gains> gains(rt.participant(), ud::topics::kGains,
+                                ud::topics::kGains.reader_all_profile);
+  const uvms::control::GainsSchedule schedule = uvms::control::gains_schedule(s);
+  const int instances = uvms::control::gains_instances(s);
+  uvms::control::GainsBook book(instances);
+  bool optimizer_lost = false;
+  std::uint64_t lost_period = 0, switches = 0, late_periods = 0, bad_bandwidths = 0;
+  const auto drain_gains = [&] {
+    gains.take_all([&](const uvms::Gains& m) {
+      if (m.vehicle() != s.vehicle) return;
+      const auto g = ud::from_message(m);
+      if (optimizer_lost && g.period >= lost_period) optimizer_lost = false;
+      book.add(g);
+    });
   };
-
-  // State k -> estimate k on the receive thread: one thread hand-off less per lockstep step
-  // (bench/README.md, "Where the lockstep step goes").
-  auto on_state = [&](const uvms::State& st) {
-    if (st.vehicle() != s.vehicle) return;
-    const Vec12 q = vec12(st.q()), dq = vec12(st.dq());
-    if (!est) {
-      est.emplace(nominal, s, q, dq, dt);
-    } else {
-      if (st.seq() != last_seq + 1) gaps += st.seq() - last_seq - 1;
-      if (est->step(q, dq, vec12(st.tau_applied())) != uvms::observer::NdoStatus::kOk) {
-        ++rejected;
-        rt.health().rejected_samples = rejected;
+  // The bandwidths that switch in before the step to state k (nullopt: none).
+  const auto select_gains = [&](std::uint64_t k) -> std::optional<uvms::control::GainSet> {
+    if (instances == 0) return std::nullopt;
+    if (s.clock == uvms::config::Clock::kRealtime) {
+      drain_gains();
+      return book.take_newest();
+    }
+    const auto n = schedule.period_switching_at(k);
+    if (!n) return std::nullopt;
+    const auto deadline = std::chrono::steady_clock::now() +
+                          (optimizer_lost ? std::chrono::nanoseconds(0) : seconds(s.optimizer.timeout_s));
+    for (;;) {
+      drain_gains();
+      if (book.complete(*n)) break;
+      const auto now = std::chrono::steady_clock::now();
+      if (now >= deadline || rt.stop_requested()) break;
+      gains.wait(std::min<std::chrono::nanoseconds>(deadline - now, 100ms));
+    }
+    if (!book.complete(*n)) {
+      ++late_periods;
+      if (!optimizer_lost) {
+        optimizer_lost = true;
+        lost_period = *n;
       }
     }
-    last_seq = st.seq();
-    out.seq(st.seq());
-    out.state_seq(st.seq());
-    out.t_ns(st.t_ns());
-    for (int i = 0; i < 12; ++i) out.tau_c()[static_cast<std::size_t>(i)] = est->estimate()(i);
-    estimates.write(out);
-    if (st.seq() % kCheckEvery == 0) {  // after the write: off the controller's path
-      const auto c = est->check(q, dq);
-      min_margin22 = std::min(min_margin22, c.margin22);
-      max_discrete = std::max(max_discrete, c.discrete);
-      condition_failures += c.ok() ? 0 : 1;
-    }
-    rt.health().set_progress(st.t_ns(), st.seq());
-    last_wall_ns.store(wall_now(), std::memory_order_release);
-    steps.fetch_add(1, std::memory_order_release);
+    auto g = book.select_period(*n);
+    book.forget_before(*n + 1);
+    return g;
   };
-  std::optional<ud::Reader<uvms::State>> states;
-  states.emplace(rt.participant(), ud::topics::kState, on_state,
-                 ud::topics::kState.reader_all_profile);
   rt.health().set_state(uvms::NODE_RUNNING, "waiting for uvms/state");
 
-  // The main thread only judges liveness: no state within dds.liveness_timeout_s after the
-  // first one => health degraded until states flow again.
-  const auto timeout_ns = seconds(s.dds.liveness_timeout_s).count();
+  std::optional<uvms::observer::Estimator> est;
+  uvms::State st;
+  uvms::Estimate out;
+  out.vehicle(s.vehicle);
+  std::uint64_t steps = 0, rejected = 0, gaps = 0, last_seq = 0, condition_failures = 0;
+  double min_margin22 = 1e300, max_discrete = 0;
+  constexpr std::uint64_t kCheckEvery = 100;  // the conditions at 10 Hz of simulated time
   bool degraded = false;
-  while (!rt.wait_for_stop(50ms)) {
-    const std::int64_t last = last_wall_ns.load(std::memory_order_acquire);
-    if (last == 0) continue;
-    const bool silent = wall_now() - last > timeout_ns;
-    if (silent && !degraded) {
-      rt.health().set_state(uvms::NODE_DEGRADED, "no uvms/state within the liveness timeout");
-    } else if (!silent && degraded) {
-      rt.health().set_state(uvms::NODE_RUNNING);
+  while (!rt.stop_requested()) {
+    const auto w = states.wait(seconds(s.dds.liveness_timeout_s));
+    if (w == ud::WaitResult::kShutdown) break;
+    if (w == ud::WaitResult::kTimeout) {
+      if (!degraded && est) {
+        degraded = true;
+        rt.health().set_state(uvms::NODE_DEGRADED, "no uvms/state within the liveness timeout");
+      }
+      continue;
     }
-    degraded = silent;
+    while (states.take_next(st)) {
+      if (st.vehicle() != s.vehicle) continue;
+      const Vec12 q = vec12(st.q()), dq = vec12(st.dq());
+      if (!est) {
+        est.emplace(nominal, s, q, dq, dt);
+        // Estimate 0 must reach the controller: wait until our writer sees its reader.
+        estimates.wait_for_readers(1, seconds(s.dds.discovery_timeout_s));
+      } else {
+        if (const auto g = select_gains(st.seq())) {
+          // The controller's validation, so both switch to the same set or neither does.
+          if (!uvms::control::check_gains(*g, s.gains) &&
+              est->set_bandwidth(g->lambda) == uvms::observer::NdoStatus::kOk) {
+            ++switches;
+          } else {
+            ++bad_bandwidths;
+          }
+        }
+        if (st.seq() != last_seq + 1) gaps += st.seq() - last_seq - 1;
+        if (est->step(q, dq, vec12(st.tau_applied())) != uvms::observer::NdoStatus::kOk) {
+          ++rejected;
+          rt.health().rejected_samples = rejected;
+        }
+      }
+      last_seq = st.seq();
+      if (st.seq() % kCheckEvery == 0) {
+        const auto c = est->check(q, dq);
+        min_margin22 = std::min(min_margin22, c.margin22);
+        max_discrete = std::max(max_discrete, c.discrete);
+        condition_failures += c.ok() ? 0 : 1;
+      }
+      if (degraded) {
+        degraded = false;
+        rt.health().set_state(uvms::NODE_RUNNING);
+      }
+      out.seq(st.seq());
+      out.state_seq(st.seq());
+      out.t_ns(st.t_ns());
+      for (int i = 0; i < 12; ++i) out.tau_c()[static_cast<std::size_t>(i)] = est->estimate()(i);
+      estimates.write(out);
+      ++steps;
+      rt.health().set_progress(st.t_ns(), st.seq());
+    }
   }
-  states.reset();  // no callback runs after this
-
   auto& m = rt.metrics();
-  const std::uint64_t n = steps.load();
-  m["observer"]["steps"] = n;
+  m["observer"]["steps"] = steps;
   m["observer"]["rejected_states"] = rejected;
   m["observer"]["state_gaps"] = gaps;
-  m["observer"]["condition22_margin_min"] = n ? min_margin22 : 0.0;
+  m["observer"]["condition22_margin_min"] = steps ? min_margin22 : 0.0;
   m["observer"]["discrete_dt_lambda_max"] = max_discrete;
   m["observer"]["condition_failures"] = condition_failures;
+  m["observer"]["bandwidth_switches"] = switches;
+  m["observer"]["gains_late_periods"] = late_periods;
+  m["observer"]["gains_rejected"] = bad_bandwidths;
   if (est) {
     const auto& l = est->bandwidth_limit();
     m["observer"]["bandwidth"] = std::vector<double>(l.lambda.data(), l.lambda.data() + 12);

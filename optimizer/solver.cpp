@@ -81,7 +81,8 @@ Solution GainsSolver::solve(const Snapshot& snap, std::uint64_t period,
   out.trace = std::move(r.trace);
   out.eval = evaluator_.evaluate(out.x.data());
   out.gains = evaluator_.gains(out.x.data());
-  out.gains.seq = ++solves_;
+  out.gains.seq = snap.state_seq + 1;  // newer snapshot, newer gains (seq 0: the defaults)
+  ++solves_;
   out.gains.instance = static_cast<std::uint32_t>(instance_);
   out.gains.period = period;
   out.gains.state_seq = snap.state_seq;

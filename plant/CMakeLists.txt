@@ -7,7 +7,7 @@ uvms_target_defaults(uvms_plant)
 
 if(TARGET uvms_model_io)
   add_executable(uvms-plant plant_node.cpp)
-  target_link_libraries(uvms-plant PRIVATE uvms_plant uvms_model_io uvms_node)
+  target_link_libraries(uvms-plant PRIVATE uvms_plant uvms_controller uvms_model_io uvms_node)
   uvms_target_defaults(uvms-plant)
   install(TARGETS uvms-plant RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

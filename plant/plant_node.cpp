@@ -20,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "controller/gains_selection.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/node.hpp"
 #include "model/params_io.hpp"
@@ -152,7 +153,10 @@ class PlantNode {
     if (command_r_.wait_for_writers(1, left()) != ud::WaitResult::kReady) {
       peers_missing_ = true;
     }
-    const auto readers = static_cast<std::size_t>(std::max(0, s_.plant.start_state_readers));
+    // The optimiser instances (when the law takes their gains) read every state too, and
+    // period 0 is solved on state 0.
+    const auto readers = static_cast<std::size_t>(
+        std::max(0, s_.plant.start_state_readers) + uvms::control::gains_instances(s_));
     if (readers > 0 && state_w_.wait_for_readers(readers, left()) != ud::WaitResult::kReady) {
       peers_missing_ = true;
     }

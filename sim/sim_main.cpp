@@ -65,6 +65,9 @@ int main(int argc, char** argv) {
     j["static_torque_margin_min"] = r.static_torque_margin_min;
     j["static_torque_margin_joint"] = r.static_torque_margin_joint + 1;
     j["gamma"] = r.gamma;
+    j["gains_updates"] = r.gains_updates;
+    j["optimizer_solves"] = r.optimizer_solves;
+    j["optimizer_evals"] = r.optimizer_evals;
     if (out.empty()) {
       std::cout << j.dump(2) << "\n";
     } else {

@@ -4,6 +4,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "controller/gains_selection.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
 #include "plant/disturbance.hpp"
@@ -21,8 +22,13 @@ struct Simulation::Parts {
                   ? plant::Disturbance(s.disturbance, plant::noise_seed(s.seed), options.dt_ns)
                   : plant::Disturbance::none(options.dt_ns),
               plant::initial_state(s.initial)),
-        dt(static_cast<double>(options.dt_ns) * 1e-9) {
+        dt(static_cast<double>(options.dt_ns) * 1e-9),
+        schedule(control::gains_schedule(s)),
+        book(control::gains_instances(s)) {
     duration_steps = static_cast<std::uint64_t>(std::llround(s.duration_s / dt));
+    // The optimiser instances, as uvms-optimizer runs them (lockstep, one solve per period).
+    for (int j = 0; j < control::gains_instances(s); ++j) solvers.emplace_back(nominal, s, j);
+    previous.resize(solvers.size());
   }
 
   config::Scenario scenario;
@@ -34,6 +40,11 @@ struct Simulation::Parts {
   std::optional<control::Controller> controller;  // from state 0, as the node
   std::optional<observer::Estimator> observer;    // from state 0, as the node
   std::uint64_t duration_steps = 0;
+  control::GainsSchedule schedule;
+  control::GainsBook book;
+  std::vector<opt::GainsSolver> solvers;
+  std::vector<std::optional<control::GainSet>> previous;  // each instance's last period
+  std::uint64_t solves = 0, solve_evals = 0;
 
   plant::StateSample state;       // state k, kept for the view (the plant moves on)
   plant::TruthSample truth_k;
@@ -64,6 +75,15 @@ const StepView& Simulation::step() {
     s.controller.emplace(s.nominal, s.scenario, st.q, s.dt);
     s.observer.emplace(s.nominal, s.scenario, st.q, st.dq, s.dt);
   }
+  // Gains of period n switch in at step n P + D (controller and observer, DESIGN.md section 3).
+  std::optional<control::GainSet> switching;
+  if (!s.solvers.empty()) {
+    if (const auto n = s.schedule.period_switching_at(k)) {
+      switching = s.book.select_period(*n);
+      s.book.forget_before(*n + 1);
+      if (switching) s.controller->offer_gains(*switching, k);
+    }
+  }
   // Controller on state k, with estimate k-1.
   const control::LawOutput& cmd =
       s.controller->step(k, st.q, st.dq, s.have_estimate ? &s.estimate : nullptr, st.ee_position);
@@ -75,9 +95,42 @@ const StepView& Simulation::step() {
   const plant::TruthSample& truth = s.plant.truth();
 
   // Observer on state k (in parallel with the controller in the DDS graph).
+  if (switching && !control::check_gains(*switching, s.scenario.gains)) {
+    s.observer->set_bandwidth(switching->lambda);
+  }
   if (k > 0) s.observer->step(st.q, st.dq, st.tau_applied);
   s.estimate = s.observer->estimate();
   s.have_estimate = true;
+
+  // The optimiser solves period n on the snapshot of state n P (state, reference, estimate k);
+  // instance j migrates the other instances' solutions of period n - 1.
+  if (!s.solvers.empty() && s.schedule.is_solve_step(k)) {
+    const std::uint64_t n = s.schedule.period_of_solve_step(k);
+    opt::Snapshot snap;
+    snap.state_seq = k;
+    snap.t_ns = st.t_ns;
+    snap.q = st.q;
+    snap.dq = st.dq;
+    const auto& ref = s.controller->reference();
+    snap.q_d = ref.q_d;
+    snap.dq_d = ref.dq_d;
+    snap.ddq_d = ref.ddq_d;
+    snap.tau_c = s.estimate;
+    snap.law = s.scenario.controller.law;
+    std::vector<std::optional<control::GainSet>> now(s.solvers.size());
+    for (std::size_t j = 0; j < s.solvers.size(); ++j) {
+      std::vector<std::vector<double>> migrants;
+      for (std::size_t i = 0; i < s.solvers.size(); ++i) {
+        if (i != j && s.previous[i]) migrants.push_back(s.solvers[j].evaluator().encode(*s.previous[i]));
+      }
+      const opt::Solution sol = s.solvers[j].solve(snap, n, migrants);
+      s.book.add(sol.gains);
+      now[j] = sol.gains;
+      ++s.solves;
+      s.solve_evals += sol.evals;
+    }
+    s.previous = std::move(now);
+  }
 
   const Vec12 de = s.estimate - truth.tau_lumped;
   s.estimate_sq += de.cwiseProduct(de);
@@ -114,10 +167,13 @@ RunSummary Simulation::summary() const {
     r.static_torque_margin_min = s.controller->generator().stats().min_static_torque_margin;
     r.static_torque_margin_joint = s.controller->generator().stats().min_margin_joint;
     r.gamma = s.controller->law().gains().gamma;
+    r.gains_updates = c.gains_updates;
   }
   r.tau_max_abs = s.plant.counters().tau_max_abs;
   r.tau_limit_violations = s.plant.counters().tau_limit_violations;
   r.estimate_error_rms = (s.estimate_sq / n).cwiseSqrt();
+  r.optimizer_solves = s.solves;
+  r.optimizer_evals = s.solve_evals;
   return r;
 }
 

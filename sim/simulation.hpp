@@ -6,7 +6,10 @@
 //
 // Step k:  state k -> reference k -> command k (from the estimate of state k-1; none at
 //          k = 0) -> plant applies command k -> truth k -> observer steps to state k
-//          (estimate k) -> plant integrates to k + 1.
+//          (estimate k) -> [solve step: the optimiser instances solve on state, reference and
+//          estimate k] -> plant integrates to k + 1. At a switch step the selected gains are
+//          offered to the controller and the observer before they compute (controller/
+//          gains_selection.hpp).
 
 #include <functional>
 #include <memory>
@@ -15,6 +18,7 @@
 #include "controller/controller.hpp"
 #include "model/model.hpp"
 #include "observer/estimator.hpp"
+#include "optimizer/solver.hpp"
 #include "plant/plant.hpp"
 
 namespace uvms::sim {
@@ -47,6 +51,9 @@ struct RunSummary {
   double static_torque_margin_min = 1;
   int static_torque_margin_joint = 0;
   double gamma = 0;  ///< of the gains in use
+  std::uint64_t gains_updates = 0;     ///< optimiser gain sets switched to
+  std::uint64_t optimizer_solves = 0;  ///< in-process optimiser solves (all instances)
+  std::uint64_t optimizer_evals = 0;
 };
 
 /// Owns everything one run needs. Not copyable (the parts reference the models).

@@ -13,6 +13,7 @@
 #include <iostream>
 #include <map>
 #include <optional>
+#include <filesystem>
 #include <thread>
 
 #include "config/loader.hpp"
@@ -63,6 +64,31 @@ const char* state_name(uvms::NodeState s) {
   return "?";
 }
 
+// optimizer.instances copies of the uvms-optimizer entry (none for 0): names NAME, NAME-1, ...,
+// each with --set optimizer.instance=j and pinned to one core: the entry's cpus[j % size], or
+// by default the machine's last cores (instance 0 on the last one), the spare cores.
+uc::Scenario expand_optimizers(uc::Scenario s) {
+  std::vector<uc::ProcessConfig> out;
+  const int nproc = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  for (const auto& p : s.processes) {
+    if (std::filesystem::path(p.command).filename() != "uvms-optimizer") {
+      out.push_back(p);
+      continue;
+    }
+    for (int j = 0; j < s.optimizer.instances; ++j) {
+      uc::ProcessConfig c = p;
+      if (j > 0) c.name = p.name + "-" + std::to_string(j);
+      c.args.push_back("--set");
+      c.args.push_back("optimizer.instance=" + std::to_string(j));
+      c.cpus = {p.cpus.empty() ? nproc - 1 - (j % nproc)
+                               : p.cpus[static_cast<std::size_t>(j) % p.cpus.size()]};
+      out.push_back(std::move(c));
+    }
+  }
+  s.processes = std::move(out);
+  return s;
+}
+
 // Checks that need the file system: executables and the profiles file. Empty if fine.
 std::vector<std::string> check_environment(const uc::Scenario& s) {
   std::vector<std::string> errors;
@@ -93,7 +119,7 @@ std::vector<std::string> check_environment(const uc::Scenario& s) {
 }
 
 int cmd_validate(const std::string& file, const std::vector<std::string>& sets) {
-  const uc::Scenario s = uc::load_scenario(file, sets);
+  const uc::Scenario s = expand_optimizers(uc::load_scenario(file, sets));
   auto errors = check_environment(s);
   // The model parameter file, read as strictly as the nodes read it (and the model built
   // from it, which checks positive definiteness).
@@ -416,7 +442,7 @@ class Run {
 };
 
 int cmd_up(const UpOptions& o) {
-  uc::Scenario s = uc::load_scenario(o.scenario, o.sets);
+  uc::Scenario s = expand_optimizers(uc::load_scenario(o.scenario, o.sets));
   const auto errors = check_environment(s);
   for (const auto& e : errors) std::fprintf(stderr, "uvms-compose: %s: %s\n", o.scenario.c_str(), e.c_str());
   if (!errors.empty()) return kExitBadInput;

@@ -39,6 +39,12 @@ plant:
 controller:
   law: proposed             # proposed | ctc_ndo | ctc_hinf | ctc | smc | pid | hinf_kleinman
 
+optimizer:                # DESIGN.md section 7; `uvms-compose defaults` lists every key
+  algorithm: wolf_pack      # the paper's algorithm (Table 4); gwo | pso | ga | aco | kleinman | reference
+  instances: 1              # optimiser processes (islands, one core each); 0 = fixed default gains
+  period_s: 0.1             # lockstep: one solve per 0.1 s of simulated time
+  max_evals: 20000          # evaluations per solve (lockstep budget; never wall time)
+
 target:
   object_position: [-0.6, 1.2, 4.0]
   path_duration_s: 20
@@ -50,8 +56,9 @@ dds:
   participant_profile: uvms_participant
   liveness_timeout_s: 2.0
 
-# What uvms-compose starts, in this order. The optimiser (issue 5) and the recorder (issue 6)
-# join here as they are built; until the optimiser exists the laws run on the default gains.
+# What uvms-compose starts, in this order. The optimiser entry is started optimizer.instances
+# times (optimizer, optimizer-1, ...), each pinned to one core. The recorder (issue 6) joins
+# when it exists.
 processes:
   - name: plant
     command: uvms-plant
@@ -60,3 +67,6 @@ processes:
     command: uvms-observer
   - name: controller
     command: uvms-controller
+  - name: optimizer
+    command: uvms-optimizer
+    restart: on-failure     # a crashed optimiser comes back; the controller keeps its gains meanwhile

@@ -60,6 +60,7 @@ struct Outcome {
   std::uint64_t first_no_estimate = std::numeric_limits<std::uint64_t>::max();
   std::map<std::string, std::vector<HealthSample>> health;
   std::map<std::uint64_t, uvms::DofVec> command_tau;  // by the state_seq it answers
+  std::map<std::uint64_t, std::uint64_t> gains_seq;   // gains in use, by state_seq
   std::map<std::uint64_t, uvms::DofVec> applied_tau;  // state k: applied over step k-1
 
   // Steps k whose applied torque is the controller's answer to state k itself (lockstep: all
@@ -152,7 +153,10 @@ Outcome run(const std::string& tag, const std::vector<std::string>& sets,
                                 "--set",
                                 "plant.start_state_readers=3",
                                 "--set",
-                                "dds.liveness_timeout_s=0.5"};
+                                "dds.liveness_timeout_s=0.5",
+                                // the observer and controller faults run on fixed gains
+                                "--set",
+                                "optimizer.instances=0"};
   for (const auto& s : sets) {
     argv.push_back("--set");
     argv.push_back(s);
@@ -174,6 +178,7 @@ Outcome run(const std::string& tag, const std::vector<std::string>& sets,
       ++o.commands;
       o.newest_command = std::max(o.newest_command, c.state_seq());
       o.command_tau[c.state_seq()] = c.tau();
+      o.gains_seq[c.state_seq()] = c.gains_seq();
       if (o.killed && c.state_seq() > o.kill_seq) ++o.commands_after_kill;
       if ((c.flags() & uvms::kCommandNoEstimate) != 0) {
         ++o.no_estimate_commands;
@@ -414,5 +419,43 @@ TEST(Faults, ControllerKilledInLockstepThePlantRunsItsSafeCommandAndCompletes) {
   std::cout << "[ figures  ] controller killed at state " << o.kill_seq << ": plant degraded "
             << degraded << ", safe " << safe << ", ack_timeouts "
             << count(field(plant, "plant"), "ack_timeouts") << ", wall_s " << num(o.summary, "wall_s")
+            << "\n";
+}
+
+// 5. The optimiser dies mid-run (lockstep, restart on-failure as grasp.yaml has it): the
+// controller keeps the last gains (never the defaults again), reports degraded and the run is
+// not deterministic; the restarted optimiser publishes again and the controller switches to
+// its gains.
+TEST(Faults, OptimizerKilledTheControllerKeepsItsGainsAndUsesTheRestartedOne) {
+  const Outcome o = run("faults-optimizer-lockstep",
+                        {"duration_s=12", "optimizer.instances=1", "optimizer.timeout_s=1"},
+                        Fault{"optimizer", 2000});
+  expect_completed(o, 12000);
+  ASSERT_TRUE(o.killed);
+  // The restarted process finished normally: the run records the restart.
+  EXPECT_EQ(process(o.summary, "optimizer").value("restarts", 0), 1) << field(o.summary, "processes");
+  EXPECT_EQ(o.summary.value("deterministic", true), false);
+  const nlohmann::json c = o.metrics("controller");
+  ASSERT_TRUE(c.is_object());
+  EXPECT_GE(count(field(c, "controller"), "gains_late_periods"), 1u);
+  EXPECT_TRUE(o.saw_health("controller", uvms::NODE_DEGRADED, "no optimiser gains"))
+      << o.health_trace("controller");
+  // Gains in use along the run: optimised before the kill, kept (never 0 again) through the
+  // outage, newer ones after the restart.
+  std::uint64_t at_kill = 0, last = 0;
+  bool nonzero = false, fell_back = false;
+  for (const auto& [k, g] : o.gains_seq) {
+    if (g != 0) nonzero = true;
+    if (nonzero && g == 0) fell_back = true;
+    if (k <= o.kill_seq) at_kill = g;
+    last = g;
+  }
+  EXPECT_GT(at_kill, 0u) << "no optimised gains before the kill";
+  EXPECT_FALSE(fell_back);
+  EXPECT_GT(last, at_kill) << "the restarted optimiser's gains were not used";
+  std::cout << "[ figures  ] optimizer killed at state " << o.kill_seq << ": gains seq at kill "
+            << at_kill << ", last " << last << ", late periods "
+            << count(field(c, "controller"), "gains_late_periods") << ", gains_updates "
+            << count(o.summary, "gains_updates") << ", wall_s " << num(o.summary, "wall_s")
             << "\n";
 }

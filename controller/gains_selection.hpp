@@ -1,0 +1,73 @@
+#pragma once
+// Which optimiser gains the controller and the observer use, and when (DESIGN.md section 3).
+// One implementation serves both nodes and the in-process harness, so they always agree.
+//
+// Lockstep: period n is solved on the snapshot of state n P (P = optimizer.period_s / dt) and
+// switched to at state n P + D (D = gains.delay_steps); the consumers wait for the messages of
+// all k instances of that period and take the feasible one with the lowest (cost, instance);
+// if none is feasible the current gains stay. Realtime: the feasible message with the newest
+// state_seq, then the lowest cost, then the lowest instance, from the next step on.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+
+#include "config/scenario.hpp"
+#include "controller/laws.hpp"
+
+namespace uvms::control {
+
+/// The lockstep solve/switch timetable.
+struct GainsSchedule {
+  std::uint64_t period_steps = 100;  ///< P
+  std::uint64_t delay_steps = 100;   ///< D
+  std::uint64_t last_step = 0;       ///< steps of the run are 0 .. last_step - 1
+
+  bool is_solve_step(std::uint64_t k) const { return k % period_steps == 0 && k + delay_steps < last_step; }
+  std::uint64_t period_of_solve_step(std::uint64_t k) const { return k / period_steps; }
+  /// The period whose gains switch in at step k, if any.
+  std::optional<std::uint64_t> period_switching_at(std::uint64_t k) const {
+    if (k < delay_steps || (k - delay_steps) % period_steps != 0) return std::nullopt;
+    return (k - delay_steps) / period_steps;
+  }
+};
+
+/// From the scenario: P = round(optimizer.period_s / dt) (>= 1), D, last step of duration_s.
+GainsSchedule gains_schedule(const config::Scenario& s);
+
+/// How many optimiser instances the consumers wait for: optimizer.instances when the law
+/// takes optimised gains (proposed, ctc_ndo, ctc_hinf, ctc), else 0.
+int gains_instances(const config::Scenario& s);
+
+/// The gains messages received, by (period, instance).
+class GainsBook {
+ public:
+  explicit GainsBook(int instances) : instances_(instances) {}
+  /// Keeps g under (g.period, g.instance); a later message of the same pair replaces it.
+  void add(const GainSet& g);
+  /// Lockstep: every instance's message of period n is here.
+  bool complete(std::uint64_t period) const;
+  /// How many instances' messages of period n are here.
+  int count(std::uint64_t period) const;
+  /// Lockstep choice for period n among what is here (complete() or not).
+  std::optional<GainSet> select_period(std::uint64_t period) const;
+  /// Realtime choice among everything here; nullopt if nothing feasible. Clears the book.
+  std::optional<GainSet> take_newest();
+  /// The messages of period n by instance (nullptr if none).
+  const std::map<std::uint32_t, GainSet>* period(std::uint64_t n) const {
+    const auto it = book_.find(n);
+    return it == book_.end() ? nullptr : &it->second;
+  }
+  /// Drops the periods before n (they can no longer switch in).
+  void forget_before(std::uint64_t period);
+  bool empty() const { return book_.empty(); }
+
+ private:
+  int instances_;
+  std::map<std::uint64_t, std::map<std::uint32_t, GainSet>> book_;
+};
+
+/// The lockstep comparison: true if a is preferred to b (feasible first, then cost, instance).
+bool better_lockstep(const GainSet& a, const GainSet& b);
+
+}  // namespace uvms::control
