@@ -13,6 +13,7 @@
 #include <iostream>
 #include <map>
 #include <optional>
+#include <algorithm>
 #include <filesystem>
 #include <thread>
 
@@ -66,13 +67,17 @@ const char* state_name(uvms::NodeState s) {
 
 // optimizer.instances copies of the uvms-optimizer entry (none for 0): names NAME, NAME-1, ...,
 // each with --set optimizer.instance=j and pinned to one core: the entry's cpus[j % size], or
-// by default the machine's last cores (instance 0 on the last one), the spare cores.
+// by default the machine's last cores (instance 0 on the last one), the spare cores. An entry
+// whose args set optimizer.instance itself is one instance, started as given.
 uc::Scenario expand_optimizers(uc::Scenario s) {
   std::vector<uc::ProcessConfig> out;
   const int nproc = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   for (const auto& p : s.processes) {
-    if (std::filesystem::path(p.command).filename() != "uvms-optimizer") {
-      out.push_back(p);
+    const bool explicit_instance = std::any_of(p.args.begin(), p.args.end(), [](const std::string& a) {
+      return a.rfind("optimizer.instance=", 0) == 0;
+    });
+    if (std::filesystem::path(p.command).filename() != "uvms-optimizer" || explicit_instance) {
+      out.push_back(p);  // an entry that names its instance is started as given
       continue;
     }
     for (int j = 0; j < s.optimizer.instances; ++j) {

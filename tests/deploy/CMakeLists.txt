@@ -9,19 +9,19 @@ add_executable(closed_loop_test closed_loop_test.cpp)
 target_link_libraries(closed_loop_test PRIVATE uvms_sim uvms_dds uvms_config uvms_test_support
                                                nlohmann_json::nlohmann_json GTest::gtest_main)
 uvms_target_defaults(closed_loop_test)
-add_dependencies(closed_loop_test uvms-compose uvms-plant uvms-observer uvms-controller)
+add_dependencies(closed_loop_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer)
 gtest_discover_tests(closed_loop_test PROPERTIES LABELS "integration" TIMEOUT 600)
 
 add_executable(gains_test gains_test.cpp)
 target_link_libraries(gains_test PRIVATE uvms_controller uvms_dds uvms_config uvms_test_support
                                          nlohmann_json::nlohmann_json GTest::gtest_main)
 uvms_target_defaults(gains_test)
-add_dependencies(gains_test uvms-compose uvms-plant uvms-observer uvms-controller)
+add_dependencies(gains_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer)
 gtest_discover_tests(gains_test PROPERTIES LABELS "integration" TIMEOUT 300)
 
 add_executable(faults_test faults_test.cpp)
 target_link_libraries(faults_test PRIVATE uvms_dds uvms_config uvms_test_support
                                           nlohmann_json::nlohmann_json GTest::gtest_main)
 uvms_target_defaults(faults_test)
-add_dependencies(faults_test uvms-compose uvms-plant uvms-observer uvms-controller)
+add_dependencies(faults_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer)
 gtest_discover_tests(faults_test PROPERTIES LABELS "integration" TIMEOUT 600)

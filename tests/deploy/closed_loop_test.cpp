@@ -1,5 +1,6 @@
-// The closed loop over DDS: plant, observer and controller as separate processes in
-// lockstep, against the in-process harness (DESIGN.md section 3: bit-identical).
+// The closed loop over DDS: plant, observer, controller and optimiser instances as separate
+// processes in lockstep, against the in-process harness (DESIGN.md section 3: bit-identical),
+// and the optimiser islands' migration through uvms/gains.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -24,13 +25,15 @@ namespace {
 struct Recording {
   std::map<std::uint64_t, uvms::State> states;
   std::map<std::uint64_t, uvms::Command> commands;
+  std::map<std::pair<std::uint64_t, std::uint32_t>, double> gains_cost;  // (period, instance)
   int compose_exit = -1;
   nlohmann::json summary;
 };
 
 // Runs the grasp scenario through uvms-compose on a private domain while this process
 // records uvms/state and uvms/command.
-Recording run_dds(const std::vector<std::string>& sets, const std::string& tag) {
+Recording run_dds(const std::vector<std::string>& sets, const std::string& tag,
+                  const fs::path& scenario = ut::source_dir() / "deploy/scenarios/grasp.yaml") {
   ut::DomainLease lease;
   const auto dir = ut::fresh_dir(tag);
   Recording rec;
@@ -39,8 +42,9 @@ Recording run_dds(const std::vector<std::string>& sets, const std::string& tag) 
   ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
   ud::Reader<uvms::Command> commands(p, ud::topics::kCommand,
                                      ud::topics::kCommand.reader_all_profile);
+  ud::Reader<uvms::Gains> gains(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile);
   std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(), "up",
-                                (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(),
+                                scenario.string(),
                                 "--out", (dir / "run").string(), "--domain",
                                 std::to_string(lease.domain()), "--quiet",
                                 "--set", "plant.start_state_readers=3"};
@@ -54,6 +58,7 @@ Recording run_dds(const std::vector<std::string>& sets, const std::string& tag) 
   while (!status && std::chrono::steady_clock::now() < deadline) {
     states.take_all([&](const uvms::State& s) { rec.states[s.seq()] = s; });
     commands.take_all([&](const uvms::Command& c) { rec.commands[c.state_seq()] = c; });
+    gains.take_all([&](const uvms::Gains& g) { rec.gains_cost[{g.period_index(), g.instance()}] = g.cost(); });
     status = compose.wait(0ms);
     if (!status) states.wait(50ms);
   }
@@ -97,6 +102,7 @@ TEST(ClosedLoop, LockstepOverDdsIsBitIdenticalToTheInProcessHarnessAndRepeats) {
   ASSERT_EQ(a.compose_exit, 0);
   EXPECT_EQ(a.summary.value("deterministic", false), true);
   EXPECT_EQ(a.summary.value("degraded_steps", -1), 0);
+  EXPECT_GT(a.summary.value("gains_updates", 0), 0) << "the optimiser's gains were not applied";
   expect_identical_to_harness(a, sets);
   const Recording b = run_dds(sets, "closed-loop-b");
   ASSERT_EQ(b.compose_exit, 0);
@@ -104,4 +110,54 @@ TEST(ClosedLoop, LockstepOverDdsIsBitIdenticalToTheInProcessHarnessAndRepeats) {
   for (const auto& [k, c] : a.commands) {
     ASSERT_EQ(c.tau(), b.commands.at(k).tau()) << "k = " << k;
   }
+}
+
+TEST(ClosedLoop, TwoOptimiserIslandsOverDdsAreBitIdenticalToTheHarness) {
+  const std::vector<std::string> sets{"duration_s=1.5", "optimizer.instances=2",
+                                      "optimizer.max_evals=5000"};
+  const Recording a = run_dds(sets, "closed-loop-islands");
+  ASSERT_EQ(a.compose_exit, 0);
+  EXPECT_EQ(a.summary.value("deterministic", false), true);
+  EXPECT_GT(a.summary.value("gains_updates", 0), 0);
+  int both = 0;
+  for (const auto& [key, cost] : a.gains_cost) both += key.second == 1 && a.gains_cost.count({key.first, 0});
+  EXPECT_GE(both, 10) << "periods with messages of both instances";
+  expect_identical_to_harness(a, sets);
+}
+
+// Migration (DESIGN.md section 3): instance 1 starts every solve without the feasible seed, so
+// its own period-0 solve stays infeasible; from period 1 on it has instance 0's period-0
+// solution among its starts, and its published cost drops to instance 0's.
+TEST(ClosedLoop, AnIslandFromAPoorStartAdoptsTheOthersBestWithinTwoPeriods) {
+  const auto dir = ut::fresh_dir("migration-scenario");
+  std::string text = ut::read_file(ut::source_dir() / "deploy/scenarios/grasp.yaml");
+  text = text.substr(0, text.find("\nprocesses:"));
+  text += "\nprocesses:\n"
+          "  - {name: plant, command: uvms-plant, ends_run: true}\n"
+          "  - {name: observer, command: uvms-observer}\n"
+          "  - {name: controller, command: uvms-controller}\n"
+          "  - {name: optimizer, command: uvms-optimizer, args: [--set, optimizer.instance=0]}\n"
+          "  - {name: optimizer-poor, command: uvms-optimizer,\n"
+          "     args: [--set, optimizer.instance=1, --set, optimizer.seed_start=false]}\n";
+  const fs::path file = dir / "migration.yaml";
+  std::ofstream(file) << text;
+  const std::vector<std::string> sets{
+      "duration_s=0.6", "optimizer.instances=2", "optimizer.max_evals=3000",
+      "model.params_file=" + (ut::source_dir() / "model/uvms_params.yaml").string(),
+      "dds.profiles_file=" + ut::profiles_file().string()};
+  const Recording r = run_dds(sets, "migration", file);
+  ASSERT_EQ(r.compose_exit, 0);
+  auto cost = [&](std::uint64_t period, std::uint32_t instance) {
+    const auto it = r.gains_cost.find({period, instance});
+    return it == r.gains_cost.end() ? std::nan("") : it->second;
+  };
+  std::printf("[ figures  ] cost by period (instance 0 / poor instance 1):");
+  for (std::uint64_t n = 0; n < 4; ++n) std::printf("  %llu: %.6g / %.6g", static_cast<unsigned long long>(n), cost(n, 0), cost(n, 1));
+  std::printf("\n");
+  EXPECT_TRUE(cost(0, 0) < 1.0) << "instance 0 is seeded: feasible";
+  EXPECT_GT(cost(0, 1), 1.0) << "the poor start should be infeasible at period 0";
+  // Within two periods the poor island's published cost is the other's (it adopted it).
+  const bool adopted = cost(1, 1) <= cost(1, 0) * (1 + 1e-9) || cost(2, 1) <= cost(2, 0) * (1 + 1e-9);
+  EXPECT_TRUE(adopted) << "period 1: " << cost(1, 1) << " vs " << cost(1, 0) << ", period 2: "
+                       << cost(2, 1) << " vs " << cost(2, 0);
 }
