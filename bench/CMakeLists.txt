@@ -30,3 +30,14 @@ target_link_libraries(uvms-bench-control PRIVATE uvms_sim uvms_controller uvms_o
                                                  uvms_model_io uvms_config
                                                  benchmark::benchmark_main)
 uvms_target_defaults(uvms-bench-control)
+
+# The optimiser (bench/README_optimizer.md): one evaluation of the cost, wolf_pack with Table 4's
+# full budget cold and warm across the 15 s disturbance step, the pagmo baselines side by side.
+# bench/optimizer_scaling.sh measures solves per second with 1 and 2 instances (uvms-optimizer
+# solve-bench).
+if(TARGET uvms_optimizer_tools)
+  add_executable(uvms-bench-optimizer optimizer_bench.cpp)
+  target_compile_definitions(uvms-bench-optimizer PRIVATE UVMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(uvms-bench-optimizer PRIVATE uvms_optimizer_tools benchmark::benchmark_main)
+  uvms_target_defaults(uvms-bench-optimizer)
+endif()

@@ -6,7 +6,8 @@
 #   bench/lockstep_rtf.sh [--duration S] [--alternations K] [--out DIR] [--bin DIR]
 #                         [--count N] [--rate-hz R] [--warmup W] [--diagnostics]
 #
-# Per alternation: (i) uvms-compose up deploy/scenarios/grasp.yaml --set duration_s=S --quiet
+# Per alternation (all with --set optimizer.instances=0: fixed gains, no solves):
+# (i) uvms-compose up deploy/scenarios/grasp.yaml --set duration_s=S --quiet
 # (real_time_factor, loop_latency_us, wall_s from summary.json); (ii) uvms-bench-roundtrip-raw
 # ping/pong as bench/dds_roundtrip.sh runs it (N = 5000 round trips at R = 1000 Hz); (iii)
 # uvms-sim --scenario deploy/scenarios/grasp.yaml --set duration_s=S (real_time_factor).
@@ -93,8 +94,10 @@ run_compose() {
   shift 2
   next_domain
   rm -rf "$dir"
+  # optimizer.instances=0: the DDS pace of plant, observer and controller (issue 4's target);
+  # with the optimiser the solves set the pace (bench/README.md, optimiser section).
   timeout "$((run_timeout + 30))" "$bin/uvms-compose" up "$scenario" --set "duration_s=$duration" \
-    "$@" --quiet --domain "$domain" --timeout "$run_timeout" --out "$dir" >"$dir.log" 2>&1 || rc=$?
+    --set optimizer.instances=0 "$@" --quiet --domain "$domain" --timeout "$run_timeout" --out "$dir" >"$dir.log" 2>&1 || rc=$?
   [[ $rc -eq 0 ]] || echo "  $name (domain $domain): uvms-compose exited with $rc; see $dir.log" >&2
   "$PY" -c 'import json, sys
 name, domain = sys.argv[2], sys.argv[3]
@@ -129,7 +132,7 @@ run_sim() {
   local dir="$1" rc=0
   rm -f "$dir/sim.json"
   timeout "$run_timeout" "$bin/uvms-sim" --scenario "$scenario" --set "duration_s=$duration" \
-    --out "$dir/sim.json" >"$dir/sim.log" 2>&1 || rc=$?
+    --set optimizer.instances=0 --out "$dir/sim.json" >"$dir/sim.log" 2>&1 || rc=$?
   [[ $rc -eq 0 ]] || echo "  harness: uvms-sim exited with $rc; see $dir/sim.log" >&2
   "$PY" -c 'import json, sys
 try: j = json.load(open(sys.argv[1]))

@@ -36,3 +36,4 @@ if(TARGET uvms_optimizer_tools AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/optimizer_
   uvms_target_defaults(uvms-optimizer)
   install(TARGETS uvms-optimizer RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
+install(FILES plot_compare.py DESTINATION ${UVMS_DATA_SUBDIR})

@@ -1,0 +1,127 @@
+// The structured algorithms and the solver on real snapshots of the grasp scenario.
+#include <gtest/gtest.h>
+
+#include <chrono>
+
+#include "config/loader.hpp"
+#include "controller/riccati.hpp"
+#include "model/params_io.hpp"
+#include "model/uncertainty.hpp"
+#include "optimizer/kleinman.hpp"
+#include "optimizer/solver.hpp"
+#include "sim/simulation.hpp"
+#include "tests/support/test_support.hpp"
+
+namespace {
+
+using uvms::opt::Snapshot;
+
+uvms::config::Scenario grasp(const std::vector<std::string>& sets = {}) {
+  return uvms::config::load_scenario(uvms::testing::source_dir() / "deploy/scenarios/grasp.yaml",
+                                     sets);
+}
+
+Snapshot harness_snapshot(const uvms::config::Scenario& s, std::uint64_t k) {
+  uvms::sim::Simulation sim(s);
+  Snapshot snap;
+  while (!sim.done()) {
+    const auto& v = sim.step();
+    if (v.k == k) {
+      snap.state_seq = k;
+      snap.q = v.state->q;
+      snap.dq = v.state->dq;
+      snap.q_d = v.reference->q_d;
+      snap.dq_d = v.reference->dq_d;
+      snap.ddq_d = v.reference->ddq_d;
+      snap.tau_c = *v.estimate;
+      snap.law = s.controller.law;
+      break;
+    }
+  }
+  return snap;
+}
+
+struct Fixture {
+  uvms::config::Scenario s = grasp();
+  uvms::model::ModelParams truth = uvms::model::load_model_params(s);
+  uvms::model::Model nominal{uvms::model::nominal_params(truth, s)};
+};
+
+}  // namespace
+
+TEST(Kleinman, KeepsTheDefaultCtcGainsAndReachesGammaStarOfThem) {
+  Fixture f;
+  uvms::opt::GainsSolver solver(f.nominal, f.s, 0, uvms::config::OptAlgorithm::kKleinman);
+  const auto sol = solver.solve(harness_snapshot(f.s, 0), 0);
+  ASSERT_TRUE(sol.eval.feasible);
+  const double gs = uvms::control::gamma_star(225, 30);
+  for (int i = 0; i < 12; ++i) {
+    EXPECT_DOUBLE_EQ(sol.gains.p(i), 225);
+    EXPECT_DOUBLE_EQ(sol.gains.v(i), 30);
+  }
+  EXPECT_GT(sol.gains.gamma, gs);
+  EXPECT_LT(sol.gains.gamma, 1.01 * gs);  // nothing binds at the start: the bisection goes down
+  EXPECT_LE(sol.evals, 100u);
+}
+
+TEST(Solver, EveryAlgorithmFindsAFeasibleSolutionNoWorseThanTheSeed) {
+  Fixture f;
+  const Snapshot snap = harness_snapshot(f.s, 5500);  // after the first disturbance step
+  double ref_cost = 0;
+  {
+    uvms::opt::GainsSolver r(f.nominal, f.s, 0, uvms::config::OptAlgorithm::kReference);
+    ref_cost = r.solve(snap, 0, {}, 20000).eval.cost;
+  }
+  for (auto a : {uvms::config::OptAlgorithm::kWolfPack, uvms::config::OptAlgorithm::kGwo,
+                 uvms::config::OptAlgorithm::kPso, uvms::config::OptAlgorithm::kGa,
+                 uvms::config::OptAlgorithm::kAco, uvms::config::OptAlgorithm::kKleinman}) {
+    uvms::opt::GainsSolver solver(f.nominal, f.s, 0, a);
+    solver.evaluator().prepare(snap);
+    const double seed_cost = solver.evaluator().cost(solver.evaluator().seed().data());
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto sol = solver.solve(snap, 0, {}, 20000);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_TRUE(sol.eval.feasible) << solver.algorithm().name();
+    EXPECT_LE(sol.eval.cost, seed_cost) << solver.algorithm().name();
+    EXPECT_LE(sol.evals, 20000u);
+    EXPECT_GE(sol.eval.cost, ref_cost * (1 - 1e-9)) << solver.algorithm().name()
+                                                    << " beat reference";
+    std::printf("%-10s cost %.5g (seed %.5g, reference %.5g, ratio %.3f) evals %llu, %.1f ms\n",
+                solver.algorithm().name().c_str(), sol.eval.cost, seed_cost, ref_cost,
+                sol.eval.cost / ref_cost, static_cast<unsigned long long>(sol.evals), ms);
+  }
+}
+
+TEST(Solver, SameSeedSameSolutionAndWarmStartNeverWorse) {
+  Fixture f;
+  const Snapshot snap = harness_snapshot(f.s, 2000);
+  uvms::opt::GainsSolver a(f.nominal, f.s, 0), b(f.nominal, f.s, 0);
+  const auto sa = a.solve(snap, 3, {}, 5000);
+  const auto sb = b.solve(snap, 3, {}, 5000);
+  EXPECT_EQ(sa.x, sb.x);
+  EXPECT_EQ(sa.eval.cost, sb.eval.cost);
+  // The next period from the same snapshot starts at the last solution: never worse.
+  const auto sa2 = a.solve(snap, 4, {}, 5000);
+  EXPECT_LE(sa2.eval.cost, sa.eval.cost);
+  // Another instance or period draws another seed.
+  EXPECT_NE(uvms::opt::solve_seed(1, 0, 3), uvms::opt::solve_seed(1, 1, 3));
+  EXPECT_NE(uvms::opt::solve_seed(1, 0, 3), uvms::opt::solve_seed(1, 0, 4));
+}
+
+TEST(Solver, DISABLED_WolfPackFullBudget) {
+  Fixture f;
+  const Snapshot snap = harness_snapshot(f.s, 5500);
+  for (std::uint64_t budget : {20000ull, 200000ull}) {
+    uvms::opt::GainsSolver solver(f.nominal, f.s, 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto sol = solver.solve(snap, 0, {}, budget, true);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("budget %llu: cost %.6g evals %llu %.0f ms; trace:", static_cast<unsigned long long>(budget),
+                sol.eval.cost, static_cast<unsigned long long>(sol.evals), ms);
+    for (std::size_t i = 0; i < sol.trace.size(); i += std::max<std::size_t>(1, sol.trace.size() / 10)) std::printf(" %llu:%.4g", static_cast<unsigned long long>(sol.trace[i].evals), sol.trace[i].best);
+    std::printf(" gamma2 %.5g", sol.eval.gamma2);
+    std::printf("\n");
+  }
+}
