@@ -324,6 +324,9 @@ int run_tool(int argc, char** argv) {
     return uvms::opt::run_solve_bench(a);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const uvms::config::ConfigError& e) {  // bad scenario or override
+    std::fprintf(stderr, "uvms-optimizer %s: %s\n", sub.c_str(), e.what());
+    return 2;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "uvms-optimizer %s: %s\n", sub.c_str(), e.what());
     return 2;

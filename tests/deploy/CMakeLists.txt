@@ -24,4 +24,5 @@ target_link_libraries(faults_test PRIVATE uvms_dds uvms_config uvms_test_support
                                           nlohmann_json::nlohmann_json GTest::gtest_main)
 uvms_target_defaults(faults_test)
 add_dependencies(faults_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer)
-gtest_discover_tests(faults_test PROPERTIES LABELS "integration" TIMEOUT 600)
+# Realtime fault runs judge wall-clock behaviour: not alongside CPU-heavy tests.
+gtest_discover_tests(faults_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)
