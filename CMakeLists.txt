@@ -45,6 +45,7 @@ add_subdirectory(controller)
 add_subdirectory(plant)
 add_subdirectory(optimizer)
 add_subdirectory(sim)
+add_subdirectory(recorder)
 add_subdirectory(deploy)
 
 if(UVMS_BUILD_TESTS)

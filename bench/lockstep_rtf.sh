@@ -97,7 +97,7 @@ run_compose() {
   # optimizer.instances=0: the DDS pace of plant, observer and controller (issue 4's target);
   # with the optimiser the solves set the pace (bench/README.md, optimiser section).
   timeout "$((run_timeout + 30))" "$bin/uvms-compose" up "$scenario" --set "duration_s=$duration" \
-    --set optimizer.instances=0 "$@" --quiet --domain "$domain" --timeout "$run_timeout" --out "$dir" >"$dir.log" 2>&1 || rc=$?
+    --set optimizer.instances=0 --set "$three_nodes" --set plant.start_state_readers=2 "$@" --quiet --domain "$domain" --timeout "$run_timeout" --out "$dir" >"$dir.log" 2>&1 || rc=$?
   [[ $rc -eq 0 ]] || echo "  $name (domain $domain): uvms-compose exited with $rc; see $dir.log" >&2
   "$PY" -c 'import json, sys
 name, domain = sys.argv[2], sys.argv[3]
@@ -140,6 +140,7 @@ except (OSError, ValueError): print("  harness: no sim.json"); sys.exit(0)
 print("  %-13s: RTF %.2f, wall %.3f s" % ("harness", j["real_time_factor"], j["wall_s"]))' "$dir/sim.json"
 }
 
+three_nodes='processes=[{name: plant, command: uvms-plant, ends_run: true}, {name: observer, command: uvms-observer}, {name: controller, command: uvms-controller}]'
 two_nodes='processes=[{name: plant, command: uvms-plant, ends_run: true}, {name: controller, command: uvms-controller}]'
 
 echo "lockstep RTF: grasp, duration_s=$duration, $alternations alternations; raw round trip $count at ${rate} Hz"

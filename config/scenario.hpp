@@ -13,6 +13,7 @@
 #include "config/control_section.hpp"
 #include "config/model_section.hpp"
 #include "config/optimizer_section.hpp"
+#include "config/recorder_section.hpp"
 #include "config/plant_section.hpp"
 #include "config/schema.hpp"
 
@@ -144,6 +145,7 @@ struct Scenario {
   GainsSection gains{};
   ObserverSection observer{};
   OptimizerSection optimizer{};
+  RecorderSection recorder{};
   DdsConfig dds{};
   std::vector<ProcessConfig> processes{};
 
@@ -174,6 +176,7 @@ void Visit(Archive& a, Scenario& s) {
   a.Field("gains", s.gains, {.help = "default gains and their bounds"});
   a.Field("observer", s.observer, {.help = "nonlinear disturbance observer"});
   a.Field("optimizer", s.optimizer, {.help = "online gains optimiser (DESIGN.md section 7)"});
+  a.Field("recorder", s.recorder, {.help = "recording of the run (uvms-recorder)"});
   a.Field("dds", s.dds, {.help = "DDS settings"});
   a.Field("processes", s.processes, {.help = "processes to start, in start order"});
 }

@@ -340,6 +340,8 @@ class ControllerNode {
   }
 
   void write_metrics() {
+    rt_.metrics()["published"] = {{"uvms/command", commands_.written()},
+                                  {"uvms/reference", references_.written()}};
     auto& sum = rt_.metrics()["summary"];
     sum["law"] = std::string(uvms::config::enum_name(s_.controller.law));
     sum["degraded_steps"] = degraded_steps_;

@@ -1,17 +1,27 @@
 #pragma once
 // Typed writers and readers over type-erased backend endpoints.
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "dds/participant.hpp"
 #include "dds/topics.hpp"
 
 namespace uvms::dds {
+
+/// What DDS says about one received sample (the recorder keeps it with the payload).
+struct SampleMeta {
+  std::array<std::uint8_t, 16> writer{};  ///< writer GUID: 12-byte prefix + 4-byte entity id
+  std::uint64_t sequence = 0;             ///< the writer's DDS sequence number (1, 2, ...)
+  std::int64_t source_ns = 0;             ///< source timestamp (writer's clock, ns since 1970)
+  std::int64_t reception_ns = 0;          ///< reception timestamp (reader's clock)
+};
 
 namespace detail {
 
@@ -42,6 +52,10 @@ ReaderImpl* make_reader(Participant& p, const TopicKey& key, std::string_view pr
                         std::function<void(ReaderImpl&)> on_data = {});
 void destroy(ReaderImpl* r);
 bool take_next(ReaderImpl& r, void* sample);
+bool take_next(ReaderImpl& r, void* sample, SampleMeta& meta);
+/// The type's serialized form as on the wire (CDR with its 4-byte encapsulation header).
+bool serialize(TypeFactory type, const void* sample, std::vector<std::uint8_t>& out);
+bool deserialize(TypeFactory type, const std::uint8_t* data, std::size_t size, void* sample);
 std::uint64_t unread(ReaderImpl& r);
 WaitResult wait_data(ReaderImpl& r, std::chrono::nanoseconds timeout);
 std::size_t matched(const ReaderImpl& r);
@@ -130,6 +144,8 @@ class Reader {
 
   /// Takes the oldest unread valid sample into out; false when there is none.
   bool take_next(T& out) { return detail::take_next(*impl_, &out); }
+  /// The same, with the sample's DDS metadata (writer, sequence number, timestamps).
+  bool take_next(T& out, SampleMeta& meta) { return detail::take_next(*impl_, &out, meta); }
 
   /// Drains the reader and keeps the newest valid sample in out; false if there was none
   /// (out untouched).
@@ -166,5 +182,17 @@ class Reader {
   T scratch_{};
   std::unique_ptr<detail::ReaderImpl, detail::ReaderDeleter> impl_;
 };
+
+/// Serialized form of a sample (CDR as on the wire, with its encapsulation header); false if
+/// the backend refused it. Allocates: not for the control loops.
+template <class T>
+bool serialize(const T& sample, std::vector<std::uint8_t>& out) {
+  return detail::serialize(detail::type_factory<T>(), &sample, out);
+}
+/// The inverse of serialize(); false for bytes that are not a serialized T.
+template <class T>
+bool deserialize(const std::uint8_t* data, std::size_t size, T& out) {
+  return detail::deserialize(detail::type_factory<T>(), data, size, &out);
+}
 
 }  // namespace uvms::dds

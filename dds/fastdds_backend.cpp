@@ -19,6 +19,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <algorithm>
+#include <memory>
 #include <atomic>
 #include <condition_variable>
 #include <map>
@@ -366,6 +367,53 @@ bool take_next(ReaderImpl& r, void* sample) {
   }
   return false;
 }
+bool take_next(ReaderImpl& r, void* sample, SampleMeta& meta) {
+  if (!take_next(r, sample)) return false;
+  const auto& id = r.info_.sample_identity;
+  std::copy(std::begin(id.writer_guid().guidPrefix.value), std::end(id.writer_guid().guidPrefix.value),
+            meta.writer.begin());
+  std::copy(std::begin(id.writer_guid().entityId.value), std::end(id.writer_guid().entityId.value),
+            meta.writer.begin() + 12);
+  meta.sequence = id.sequence_number().to64long();
+  meta.source_ns = r.info_.source_timestamp.to_ns();
+  meta.reception_ns = r.info_.reception_timestamp.to_ns();
+  return true;
+}
+
+namespace {
+// One TopicDataType per message type, for (de)serialisation outside a reader or writer.
+fdds::TopicDataType* cached_type(TypeFactory f) {
+  static std::mutex m;
+  static std::map<TypeFactory, std::unique_ptr<fdds::TopicDataType>> cache;
+  std::lock_guard lk(m);
+  auto& t = cache[f];
+  if (!t) t.reset(static_cast<fdds::TopicDataType*>(f()));
+  return t.get();
+}
+}  // namespace
+
+bool serialize(TypeFactory type, const void* sample, std::vector<std::uint8_t>& out) {
+  fdds::TopicDataType* t = cached_type(type);
+  void* s = const_cast<void*>(sample);  // the Fast DDS API takes void*; it does not modify it
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(t->getSerializedSizeProvider(s)());
+  if (!t->serialize(s, &payload)) return false;
+  out.assign(payload.data, payload.data + payload.length);
+  return true;
+}
+
+bool deserialize(TypeFactory type, const std::uint8_t* data, std::size_t size, void* sample) {
+  if (size < 4 || size > (1u << 24)) return false;
+  fdds::TopicDataType* t = cached_type(type);
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(size));
+  std::copy(data, data + size, payload.data);
+  payload.length = static_cast<std::uint32_t>(size);
+  try {
+    return t->deserialize(&payload, sample);
+  } catch (const std::exception&) {  // Fast CDR throws NotEnoughMemoryException on short data
+    return false;
+  }
+}
+
 std::uint64_t unread(ReaderImpl& r) { return r.reader_->get_unread_count(); }
 WaitResult wait_data(ReaderImpl& r, std::chrono::nanoseconds timeout) {
   return wait_for(r.waitable_, r.p_.shutdown_, timeout,

@@ -158,6 +158,7 @@ int run(ud::NodeRuntime& rt) {
     }
   }
   auto& m = rt.metrics();
+  m["published"] = {{"uvms/estimate", estimates.written()}};
   m["observer"]["steps"] = steps;
   m["observer"]["rejected_states"] = rejected;
   m["observer"]["state_gaps"] = gaps;

@@ -242,6 +242,7 @@ class OptimizerNode {
   }
 
   void write_metrics() {
+    if (gains_out_) rt_.metrics()["published"] = {{"uvms/gains", gains_out_->written()}};
     auto& m = rt_.metrics()["optimizer"];
     m["instance"] = instance_;
     m["algorithm"] = std::string(uvms::config::enum_name(s_.optimizer.algorithm));

@@ -365,6 +365,7 @@ class PlantNode {
     const double wall = std::chrono::duration<double>(wall_end_ - wall_start_).count();
     const double sim = static_cast<double>(plant_.t_ns()) * 1e-9;
     nlohmann::json& m = rt_.metrics();
+    m["published"] = {{"uvms/state", state_w_.written()}, {"uvms/truth", truth_w_.written()}};
     nlohmann::json& sm = m["summary"];
     sm["steps"] = c.steps;
     sm["sim_duration_s"] = sim;

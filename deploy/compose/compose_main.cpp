@@ -14,6 +14,7 @@
 #include <map>
 #include <optional>
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <thread>
 
@@ -180,6 +181,7 @@ class Run {
     clear_progress();
     uvms::compose::stop_all(children_, [&](const std::string& m) { say(m); });
     poll_health();
+    render_plots();
     const int rc = outcome == "completed"  ? kExitOk
                    : outcome == "sigint"   ? 130
                    : outcome == "sigterm"  ? 143
@@ -386,6 +388,29 @@ class Run {
     }
   }
 
+  // recorder.plots: DIR/plots/ from DIR/run.db with uvms-bag plot (log in logs/plots.log).
+  void render_plots() {
+    const fs::path db = out_ / "run.db";
+    if (!s_.recorder.plots || !fs::exists(db)) return;
+    const auto bag = uvms::compose::find_executable("uvms-bag");
+    if (!bag) {
+      say("warning: recorder.plots: uvms-bag not found; no plots");
+      return;
+    }
+    auto quote = [](const std::string& a) {
+      std::string q = "'";
+      for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      return q + "'";
+    };
+    const std::string cmd = quote(bag->string()) + " plot " + quote(db.string()) + " --out " +
+                            quote((out_ / "plots").string()) + " >" +
+                            quote((out_ / "logs" / "plots.log").string()) + " 2>&1";
+    say("rendering plots into " + (out_ / "plots").string());
+    const int rc = std::system(cmd.c_str());
+    plots_ = rc == 0 ? (out_ / "plots").string() : "failed: see logs/plots.log";
+    if (rc != 0) say("warning: plots failed; see " + (out_ / "logs" / "plots.log").string());
+  }
+
   void write_summary(const std::string& outcome) {
     nlohmann::json j = nlohmann::json::object();
     j["scenario"] = s_.name.empty() ? s_.source_file.stem().string() : s_.name;
@@ -430,6 +455,29 @@ class Run {
       if (c.restarts > 0) deterministic = false;
     }
     j["deterministic"] = deterministic && outcome == "completed";
+    // topics: published (the writers' own counters, from each node's metrics) beside recorded
+    // and lost (the recorder's); the two must agree for every topic both know.
+    for (const auto& [node, m] : j["nodes"].items()) {
+      if (!m.contains("published") || !m["published"].is_object()) continue;
+      for (const auto& [topic, n] : m["published"].items()) {
+        auto& t = j["topics"][topic];
+        const std::uint64_t before =
+            t.is_object() && t.contains("published") ? t["published"].get<std::uint64_t>() : 0;
+        t["published"] = before + n.get<std::uint64_t>();
+      }
+    }
+    if (j.contains("topics")) {
+      nlohmann::json mismatches = nlohmann::json::array();
+      for (const auto& [topic, t] : j["topics"].items()) {
+        if (t.contains("published") && t.contains("recorded") &&
+            t["published"] != t["recorded"]) {
+          mismatches.push_back(topic + ": published " + t["published"].dump() + ", recorded " +
+                               t["recorded"].dump());
+        }
+      }
+      j["recording_check"] = {{"ok", mismatches.empty()}, {"mismatches", mismatches}};
+    }
+    if (!plots_.empty()) j["plots"] = plots_;
     uc::write_json_atomically(out_ / "summary.json", j);
   }
 
@@ -444,6 +492,7 @@ class Run {
   std::chrono::steady_clock::time_point t0_{};
   bool progress_shown_ = false;
   double last_line_s_ = -1e9;
+  std::string plots_;
 };
 
 int cmd_up(const UpOptions& o) {

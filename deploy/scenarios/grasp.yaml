@@ -34,7 +34,7 @@ disturbance:            # the paper's Fig. 6 shows steps without values: these a
 plant:
   dt_s: 0.001
   tau_max: [2000, 2000, 2000, 2000, 2000, 2000, 500, 500, 500, 500, 500, 500]   # eq. 39
-  start_state_readers: 2    # observer and controller; the plant starts when both listen
+  start_state_readers: 3    # recorder, observer and controller (+ the optimiser instances)
 
 controller:
   law: proposed             # proposed | ctc_ndo | ctc_hinf | ctc | smc | pid | hinf_kleinman
@@ -44,6 +44,9 @@ optimizer:                # DESIGN.md section 7; `uvms-compose defaults` lists e
   instances: 1              # optimiser processes (islands, one core each); 0 = fixed default gains
   period_s: 0.1             # lockstep: one solve per 0.1 s of simulated time
   max_evals: 20000          # evaluations per solve (lockstep budget; never wall time)
+
+recorder:
+  plots: true               # uvms-compose renders RUN_DIR/plots/ from RUN_DIR/run.db at the end
 
 target:
   object_position: [-0.6, 1.2, 4.0]
@@ -57,9 +60,11 @@ dds:
   liveness_timeout_s: 2.0
 
 # What uvms-compose starts, in this order. The optimiser entry is started optimizer.instances
-# times (optimizer, optimizer-1, ...), each pinned to one core. The recorder (issue 6) joins
-# when it exists.
+# times (optimizer, optimizer-1, ...), each pinned to one core. The recorder comes first so
+# that it hears every sample from state 0 on.
 processes:
+  - name: recorder
+    command: uvms-recorder
   - name: plant
     command: uvms-plant
     ends_run: true

@@ -26,3 +26,12 @@ uvms_target_defaults(faults_test)
 add_dependencies(faults_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer)
 # Realtime fault runs judge wall-clock behaviour: not alongside CPU-heavy tests.
 gtest_discover_tests(faults_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)
+
+add_executable(recording_test recording_test.cpp)
+target_link_libraries(recording_test PRIVATE uvms_bag uvms_dds uvms_config uvms_test_support
+                                             nlohmann_json::nlohmann_json GTest::gtest_main)
+uvms_target_defaults(recording_test)
+add_dependencies(recording_test uvms-compose uvms-plant uvms-observer uvms-controller
+                 uvms-optimizer uvms-recorder)
+# Realtime recording judges wall-clock behaviour: not alongside CPU-heavy tests.
+gtest_discover_tests(recording_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)

@@ -47,7 +47,8 @@ Recording run_dds(const std::vector<std::string>& sets, const std::string& tag,
                                 scenario.string(),
                                 "--out", (dir / "run").string(), "--domain",
                                 std::to_string(lease.domain()), "--quiet",
-                                "--set", "plant.start_state_readers=3"};
+                                "--set", "plant.start_state_readers=4",  // + recorder and this test
+                                "--set", "recorder.plots=false"};
   for (const auto& s : sets) {
     argv.push_back("--set");
     argv.push_back(s);
@@ -133,6 +134,7 @@ TEST(ClosedLoop, AnIslandFromAPoorStartAdoptsTheOthersBestWithinTwoPeriods) {
   std::string text = ut::read_file(ut::source_dir() / "deploy/scenarios/grasp.yaml");
   text = text.substr(0, text.find("\nprocesses:"));
   text += "\nprocesses:\n"
+          "  - {name: recorder, command: uvms-recorder}\n"
           "  - {name: plant, command: uvms-plant, ends_run: true}\n"
           "  - {name: observer, command: uvms-observer}\n"
           "  - {name: controller, command: uvms-controller}\n"

@@ -30,8 +30,8 @@ namespace ud = uvms::dds;
 namespace {
 
 // The grasp scenario's process order (deploy/scenarios/grasp.yaml).
-constexpr const char* kObserverOptional = "processes.1.required=false";
-constexpr const char* kControllerOptional = "processes.2.required=false";
+constexpr const char* kObserverOptional = "processes.2.required=false";  // after recorder, plant
+constexpr const char* kControllerOptional = "processes.3.required=false";
 
 // SIGKILL `node` once the plant's state seq reaches at_seq.
 struct Fault {
@@ -149,9 +149,11 @@ Outcome run(const std::string& tag, const std::vector<std::string>& sets,
                                 "--quiet",
                                 "--timeout",
                                 "90",
-                                // observer, controller and this test's state reader
+                                // recorder, observer, controller and this test's state reader
                                 "--set",
-                                "plant.start_state_readers=3",
+                                "plant.start_state_readers=4",
+                                "--set",
+                                "recorder.plots=false",
                                 "--set",
                                 "dds.liveness_timeout_s=0.5",
                                 // the observer and controller faults run on fixed gains

@@ -71,7 +71,7 @@ TEST(Gains, BadMessagesAreRejectedAndCountedAGoodOneSwitchesAfterTheDelay) {
       {(ut::bin_dir() / "uvms-compose").string(), "up",
        (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(), "--out",
        (dir / "run").string(), "--domain", std::to_string(lease.domain()), "--quiet", "--set",
-       "duration_s=0.6", "--set", "gains.delay_steps=100", "--set", "optimizer.instances=0"},
+       "duration_s=0.6", "--set", "gains.delay_steps=100", "--set", "optimizer.instances=0", "--set", "recorder.plots=false"},
       dir / "compose.log");
   std::map<std::uint64_t, std::uint64_t> gains_seq_of;  // state_seq -> gains_seq in use
   std::optional<int> status;

@@ -1,0 +1,162 @@
+// uvms-recorder in a real run (DESIGN.md section 8, issue 6): every sample of every writer is
+// recorded (DDS sequence numbers checked per writer), the writers' own counters agree, and a
+// SIGKILLed recorder leaves a readable file holding everything up to its flush bound.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "dds/endpoint.hpp"
+#include "recorder/bag.hpp"
+#include "tests/support/test_support.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+namespace ut = uvms::testing;
+namespace ud = uvms::dds;
+
+namespace {
+
+struct RunResult {
+  int compose_exit = -1;
+  nlohmann::json summary;
+  fs::path dir;
+  std::map<std::uint64_t, std::int64_t> state_seen_ns;  // plant seq -> this test's reception time
+  bool killed = false;
+  std::int64_t kill_ns = 0;
+};
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// The grasp scenario through uvms-compose (recorder included) on a private domain.
+RunResult run(const std::string& tag, const std::vector<std::string>& sets,
+              std::optional<std::uint64_t> kill_recorder_at = std::nullopt) {
+  ut::DomainLease lease;
+  RunResult r;
+  r.dir = ut::fresh_dir(tag) / "run";
+  ud::Participant p({.domain = lease.domain(), .profiles_file = ut::profiles_file(),
+                     .name = "recording-test"});
+  ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
+  std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(), "up",
+                                (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(),
+                                "--out", r.dir.string(), "--domain", std::to_string(lease.domain()),
+                                "--quiet", "--set", "plant.start_state_readers=4",
+                                "--set", "recorder.plots=false"};
+  for (const auto& s : sets) {
+    argv.push_back("--set");
+    argv.push_back(s);
+  }
+  ut::ChildProcess compose(argv, r.dir.parent_path() / "compose.log");
+  const auto deadline = std::chrono::steady_clock::now() + 240s;
+  std::optional<int> status;
+  uvms::State st;
+  ud::SampleMeta meta;
+  while (!status && std::chrono::steady_clock::now() < deadline) {
+    while (states.take_next(st, meta)) {
+      r.state_seen_ns[st.seq()] = meta.reception_ns;
+      if (kill_recorder_at && !r.killed && st.seq() >= *kill_recorder_at) {
+        const auto pids = ut::processes_matching((r.dir / "metrics" / "recorder.json").string());
+        EXPECT_EQ(pids.size(), 1u);
+        r.kill_ns = now_ns();
+        for (pid_t pid : pids) ::kill(pid, SIGKILL);
+        r.killed = !pids.empty();
+      }
+    }
+    status = compose.wait(0ms);
+    if (!status) states.wait(20ms);
+  }
+  if (status && WIFEXITED(*status)) r.compose_exit = WEXITSTATUS(*status);
+  std::ifstream f(r.dir / "summary.json");
+  if (f) r.summary = nlohmann::json::parse(f);
+  return r;
+}
+
+std::uint64_t num(const nlohmann::json& j, const std::string& topic, const std::string& key) {
+  if (!j.contains("topics") || !j["topics"].contains(topic)) return ~0ull;
+  return j["topics"][topic].value(key, ~0ull);
+}
+
+}  // namespace
+
+// Realtime, every 1 kHz topic, 20 s: nothing lost, and the file holds, per writer, the DDS
+// sequence numbers 1..N without a gap, N = what that writer says it published.
+TEST(Recording, RealtimeGraspIsRecordedCompletelyAndAgreesWithThePublishers) {
+  const RunResult r = run("recording-realtime", {"clock=realtime", "duration_s=20"});
+  ASSERT_EQ(r.compose_exit, 0) << ut::read_file(r.dir.parent_path() / "compose.log");
+  const auto& s = r.summary;
+  ASSERT_TRUE(s.contains("recording_check")) << s.dump(1);
+  EXPECT_TRUE(s["recording_check"].value("ok", false)) << s["recording_check"].dump();
+  for (const char* t : {"uvms/state", "uvms/command", "uvms/estimate", "uvms/reference",
+                        "uvms/truth", "uvms/gains"}) {
+    EXPECT_EQ(num(s, t, "lost"), 0u) << t;
+    EXPECT_EQ(num(s, t, "recorded"), num(s, t, "published")) << t;
+  }
+  EXPECT_GE(num(s, "uvms/state", "published"), 20000u);
+  // The file itself, per writer: contiguous DDS sequence numbers from 1.
+  uvms::bag::BagReader bag(r.dir / "run.db");
+  EXPECT_EQ(bag.meta("closed").value_or(""), "true");
+  for (const char* t : {"uvms/state", "uvms/command", "uvms/estimate", "uvms/reference",
+                        "uvms/truth"}) {
+    std::map<std::string, std::vector<std::uint64_t>> seqs;
+    bag.for_each(bag.topic(t).id, [&](const uvms::bag::Row& row) {
+      seqs[uvms::bag::writer_hex(row.writer)].push_back(row.seq);
+      return true;
+    });
+    ASSERT_EQ(seqs.size(), 1u) << t << ": one writer expected";
+    const auto& v = seqs.begin()->second;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      ASSERT_EQ(v[i], i + 1) << t << ": sequence " << i + 1 << " missing or out of order";
+    }
+    EXPECT_EQ(v.size(), num(s, t, "published")) << t;
+  }
+  std::printf("[ figures  ] realtime 20 s: state %llu, rows %llu, payload %.1f MB, backlog_max %llu, "
+              "recorder cpu_share %.3f\n",
+              static_cast<unsigned long long>(num(s, "uvms/state", "recorded")),
+              static_cast<unsigned long long>(s["recorder"].value("rows", 0ull)),
+              s["recorder"].value("payload_bytes", 0.0) / 1e6,
+              static_cast<unsigned long long>(s["recorder"].value("backlog_max", 0ull)),
+              s["recorder"].value("cpu_share", 0.0));
+}
+
+// SIGKILL mid-run: the run goes on (the recorder is not required for the loop), the file
+// opens, is marked not closed, and holds every state this test received more than
+// recorder.flush_ms (+ 100 ms of scheduling margin) before the kill.
+TEST(Recording, ASigkilledRecorderLeavesAReadableFileUpToItsFlushBound) {
+  const RunResult r = run("recording-sigkill",
+                          {"duration_s=8", "processes.0.required=false", "optimizer.instances=0"},
+                          std::uint64_t{4000});
+  ASSERT_TRUE(r.killed);
+  EXPECT_EQ(r.compose_exit, 0) << ut::read_file(r.dir.parent_path() / "compose.log");
+  uvms::bag::BagReader bag(r.dir / "run.db");
+  EXPECT_EQ(bag.meta("closed").value_or(""), "false");
+  std::set<std::uint64_t> recorded;  // plant seq of every recorded state
+  bag.for_each(bag.topic("uvms/state").id, [&](const uvms::bag::Row& row) {
+    uvms::State st;
+    EXPECT_TRUE(ud::deserialize(row.payload.data(), row.payload.size(), st));
+    recorded.insert(st.seq());
+    return true;
+  });
+  const std::int64_t bound_ns = (100 + 100) * 1'000'000LL;  // flush_ms + margin
+  std::uint64_t must = 0, missing = 0;
+  for (const auto& [seq, t] : r.state_seen_ns) {
+    if (t > r.kill_ns - bound_ns) continue;
+    ++must;
+    missing += recorded.count(seq) ? 0 : 1;
+  }
+  EXPECT_GT(must, 1000u);
+  EXPECT_EQ(missing, 0u) << "of " << must << " states received before kill - bound";
+  std::printf("[ figures  ] recorder killed: %zu states in the file, %llu required by the bound, "
+              "%zu seen by the test\n",
+              recorded.size(), static_cast<unsigned long long>(must), r.state_seen_ns.size());
+}
