@@ -220,6 +220,16 @@ class OptimizerNode {
   }
 
   void solve(const uvms::opt::Snapshot& snap) {
+    if (!solved_any_) {
+      // uvms/gains keeps one sample per instance for late joiners: the readers the plant waits
+      // for (recorder, observer, controller, ...) and the other islands must be matched before
+      // the first solution goes out, or they would see only the newest. At most 2 s: a state
+      // reader that does not read gains (a test's) must not stall the run.
+      const auto want = static_cast<std::size_t>(std::max(0, s_.plant.start_state_readers) +
+                                                  instances_ - 1);
+      gains_out_->wait_for_readers(want, std::min(seconds(s_.dds.discovery_timeout_s),
+                                                  std::chrono::nanoseconds(2s)));
+    }
     const std::uint64_t n = lockstep_ ? schedule_.period_of_solve_step(snap.state_seq) : solves_;
     const auto mig = migrants(n);
     const auto t0 = Clock::now();

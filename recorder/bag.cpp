@@ -74,6 +74,9 @@ BagWriter::~BagWriter() {
   } catch (const BagError&) {  // nothing more can be done in a destructor
   }
   sqlite3_finalize(insert_);
+  // A recording closed cleanly is one file: back from WAL to a rollback journal (this
+  // checkpoints the WAL into the database and removes -wal and -shm).
+  sqlite3_exec(db_, "PRAGMA journal_mode=DELETE", nullptr, nullptr, nullptr);
   sqlite3_close(db_);
 }
 
@@ -159,6 +162,8 @@ BagReader::BagReader(const std::filesystem::path& path) : path_(path) {
     throw BagError(path.string() + ": cannot open: " + e);
   }
   try {
+    // A file shorter than its header says is truncated (unless the rest is in a WAL file).
+    fs_check_size();
     const auto format = meta("format");
     if (!format) throw BagError(path.string() + ": is not a uvms recording (no format entry)");
     if (*format != kFormat) {
@@ -184,6 +189,35 @@ BagReader::BagReader(const std::filesystem::path& path) : path_(path) {
 }
 
 BagReader::~BagReader() { sqlite3_close(db_); }
+
+void BagReader::fs_check_size() const {
+  std::filesystem::path wal = path_;
+  wal += "-wal";
+  if (std::filesystem::exists(wal)) return;
+  sqlite3_stmt* s = nullptr;
+  auto pragma = [&](const char* sql) -> std::int64_t {
+    if (sqlite3_prepare_v2(db_, sql, -1, &s, nullptr) != SQLITE_OK) {
+      const int code = sqlite3_errcode(db_);
+      sqlite3_finalize(s);
+      if (code == SQLITE_CORRUPT) throw BagError(path_.string() + ": is truncated or damaged");
+      throw BagError(path_.string() + ": is not a uvms recording");
+    }
+    std::int64_t v = -1;
+    const int rc = sqlite3_step(s);
+    if (rc == SQLITE_ROW) v = sqlite3_column_int64(s, 0);
+    sqlite3_finalize(s);
+    if (rc == SQLITE_NOTADB) throw BagError(path_.string() + ": is not a uvms recording");
+    return v;
+  };
+  const std::int64_t pages = pragma("PRAGMA page_count");
+  const std::int64_t size = pragma("PRAGMA page_size");
+  if (pages > 0 && size > 0 &&
+      static_cast<std::int64_t>(std::filesystem::file_size(path_)) < pages * size) {
+    throw BagError(path_.string() + ": is truncated (" +
+                   std::to_string(std::filesystem::file_size(path_)) + " of " +
+                   std::to_string(pages * size) + " bytes)");
+  }
+}
 
 std::optional<std::string> BagReader::meta(const std::string& key) const {
   sqlite3_stmt* s = nullptr;

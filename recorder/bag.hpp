@@ -115,6 +115,7 @@ class BagReader {
   const std::filesystem::path& path() const { return path_; }
 
  private:
+  void fs_check_size() const;
   std::filesystem::path path_;
   sqlite3* db_ = nullptr;
   std::vector<TopicInfo> topics_;

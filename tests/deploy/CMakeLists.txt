@@ -33,5 +33,8 @@ target_link_libraries(recording_test PRIVATE uvms_bag uvms_dds uvms_config uvms_
 uvms_target_defaults(recording_test)
 add_dependencies(recording_test uvms-compose uvms-plant uvms-observer uvms-controller
                  uvms-optimizer uvms-recorder)
+if(TARGET uvms-bag)
+  add_dependencies(recording_test uvms-bag)
+endif()
 # Realtime recording judges wall-clock behaviour: not alongside CPU-heavy tests.
 gtest_discover_tests(recording_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)

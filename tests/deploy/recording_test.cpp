@@ -160,3 +160,116 @@ TEST(Recording, ASigkilledRecorderLeavesAReadableFileUpToItsFlushBound) {
               "%zu seen by the test\n",
               recorded.size(), static_cast<unsigned long long>(must), r.state_seen_ns.size());
 }
+
+namespace {
+
+// Runs bin/uvms-bag ARGS..., returns (exit code, stdout+stderr).
+std::pair<int, std::string> bag_tool(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> argv{(ut::bin_dir() / "uvms-bag").string()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  ut::ChildProcess p(argv, log);
+  const auto status = p.wait(120s);
+  int code = -1;
+  if (status && WIFEXITED(*status)) code = WEXITSTATUS(*status);
+  return {code, ut::read_file(log)};
+}
+
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : line) {
+    if (c == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+}  // namespace
+
+// Two lockstep runs with one seed record the same samples: uvms-bag diff says identical; the
+// counts uvms-bag info reads from the file are the publishers' own.
+TEST(Recording, TwoLockstepRunsAreIdenticalRecordingsAndInfoAgreesWithThePublishers) {
+  const std::vector<std::string> sets{"duration_s=1.5", "optimizer.max_evals=3000"};
+  const RunResult a = run("recording-lockstep-a", sets);
+  const RunResult b = run("recording-lockstep-b", sets);
+  ASSERT_EQ(a.compose_exit, 0);
+  ASSERT_EQ(b.compose_exit, 0);
+  const auto [diff_rc, diff_out] = bag_tool(
+      {"diff", (a.dir / "run.db").string(), (b.dir / "run.db").string()}, a.dir / "diff.log");
+  EXPECT_EQ(diff_rc, 0) << diff_out;
+  EXPECT_NE(diff_out.find("identical"), std::string::npos) << diff_out;
+  const auto [info_rc, info_out] =
+      bag_tool({"info", (a.dir / "run.db").string(), "--json"}, a.dir / "info.json");
+  ASSERT_EQ(info_rc, 0) << info_out;
+  const nlohmann::json info = nlohmann::json::parse(info_out);
+  const std::string text = info.dump();
+  for (const char* t : {"uvms/state", "uvms/command", "uvms/estimate", "uvms/reference",
+                        "uvms/truth", "uvms/gains"}) {
+    const std::uint64_t published = num(a.summary, t, "published");
+    // The topic's sample count as uvms-bag info reports it.
+    std::uint64_t samples = ~0ull;
+    for (const auto& topic : info.at("topics")) {
+      if (topic.value("name", "") == t) samples = topic.value("samples", ~0ull);
+    }
+    EXPECT_EQ(samples, published) << t << " in " << text.substr(0, 400);
+  }
+}
+
+// The plots: uvms-bag plot writes every figure with the data it drew beside it; the
+// end-effector error data equals ee_pose - ee_d decoded from run.db.
+TEST(Recording, PlotsAreWrittenWithTheirDataAndTheDataMatchesTheRecording) {
+  const RunResult r = run("recording-plots", {"duration_s=2", "optimizer.max_evals=2000"});
+  ASSERT_EQ(r.compose_exit, 0);
+  const fs::path out = r.dir / "plots-test";
+  const auto [rc, log] = bag_tool({"plot", (r.dir / "run.db").string(), "--out", out.string()},
+                                  r.dir / "plot.log");
+  ASSERT_EQ(rc, 0) << log;
+  for (const char* f : {"ee_error", "ee_path_3d", "vehicle_velocity", "joint_velocity",
+                        "vehicle_acceleration", "joint_acceleration", "vehicle_forces",
+                        "joint_torques", "disturbance_estimate", "gains"}) {
+    EXPECT_TRUE(fs::exists(out / (std::string(f) + ".png"))) << f;
+    EXPECT_TRUE(fs::exists(out / (std::string(f) + ".csv"))) << f;
+  }
+  // ee_error.csv: state_seq, t_s, err_x_mm, err_y_mm, err_z_mm, ...
+  std::map<std::uint64_t, std::array<double, 3>> ee, ee_d;
+  uvms::bag::BagReader bag(r.dir / "run.db");
+  bag.for_each(bag.topic("uvms/state").id, [&](const uvms::bag::Row& row) {
+    uvms::State st;
+    if (ud::deserialize(row.payload.data(), row.payload.size(), st)) {
+      ee[st.seq()] = {st.ee_pose()[0], st.ee_pose()[1], st.ee_pose()[2]};
+    }
+    return true;
+  });
+  bag.for_each(bag.topic("uvms/reference").id, [&](const uvms::bag::Row& row) {
+    uvms::Reference ref;
+    if (ud::deserialize(row.payload.data(), row.payload.size(), ref)) {
+      ee_d[ref.state_seq()] = {ref.ee_d()[0], ref.ee_d()[1], ref.ee_d()[2]};
+    }
+    return true;
+  });
+  std::ifstream f(out / "ee_error.csv");
+  std::string line;
+  std::getline(f, line);
+  const auto header = csv_fields(line);
+  ASSERT_GE(header.size(), 5u);
+  ASSERT_EQ(header[0], "state_seq");
+  const double scale = header[2].find("_mm") != std::string::npos ? 1e3 : 1.0;
+  std::size_t checked = 0;
+  while (std::getline(f, line)) {
+    const auto v = csv_fields(line);
+    const auto seq = static_cast<std::uint64_t>(std::stoull(v[0]));
+    ASSERT_TRUE(ee.count(seq) && ee_d.count(seq)) << "seq " << seq;
+    for (int i = 0; i < 3; ++i) {
+      const double want = (ee[seq][static_cast<std::size_t>(i)] - ee_d[seq][static_cast<std::size_t>(i)]) * scale;
+      EXPECT_NEAR(std::stod(v[static_cast<std::size_t>(2 + i)]), want, 1e-9 * (1 + std::abs(want)))
+          << "seq " << seq << " axis " << i;
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 1000u);
+}
