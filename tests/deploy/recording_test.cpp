@@ -273,3 +273,32 @@ TEST(Recording, PlotsAreWrittenWithTheirDataAndTheDataMatchesTheRecording) {
   }
   EXPECT_GT(checked, 1000u);
 }
+
+// Replay: uvms-bag play of a recording while a second uvms-recorder records gives the same
+// samples (payloads and order per topic): uvms-bag diff of the two files says identical.
+TEST(Recording, PlayingARecordingIntoASecondRecorderReproducesIt) {
+  const RunResult a = run("recording-replay-source", {"duration_s=1", "optimizer.max_evals=2000"});
+  ASSERT_EQ(a.compose_exit, 0);
+  ut::DomainLease lease;
+  const fs::path b = a.dir / "replayed.db";
+  ut::ChildProcess recorder({(ut::bin_dir() / "uvms-recorder").string(), "--scenario",
+                             (a.dir / "scenario.resolved.yaml").string(), "--domain",
+                             std::to_string(lease.domain()), "--set", "recorder.file=" + b.string(),
+                             "--metrics", (a.dir / "replay-recorder.json").string()},
+                            a.dir / "replay-recorder.log");
+  std::this_thread::sleep_for(1500ms);  // its readers exist; play waits for them to match too
+  const auto [rc, log] = bag_tool({"play", (a.dir / "run.db").string(), "--rate", "0",
+                                   "--domain", std::to_string(lease.domain())},
+                                  a.dir / "play.log");
+  ASSERT_EQ(rc, 0) << log;
+  recorder.signal(SIGINT);
+  const auto status = recorder.wait(30s);
+  ASSERT_TRUE(status && WIFEXITED(*status) && WEXITSTATUS(*status) == 0)
+      << ut::read_file(a.dir / "replay-recorder.log");
+  const auto [diff_rc, diff_out] = bag_tool(
+      {"diff", (a.dir / "run.db").string(), b.string(), "--topics",
+       "uvms/state,uvms/command,uvms/estimate,uvms/reference,uvms/truth,uvms/gains"},
+      a.dir / "replay-diff.log");
+  EXPECT_EQ(diff_rc, 0) << diff_out;
+  std::printf("[ figures  ] replay into a second recorder:\n%s", diff_out.c_str());
+}
