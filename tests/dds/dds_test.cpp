@@ -38,7 +38,13 @@ void expect_round_trip(ud::Participant& p, const ud::TopicSpec<T>& spec, std::ui
   const auto deadline = std::chrono::steady_clock::now() + 20s;
   bool received = false;
   while (!received && std::chrono::steady_clock::now() < deadline) {
-    if (r.wait(1s) == ud::WaitResult::kReady) received = r.take_next(got);
+    if (r.wait(1s) == ud::WaitResult::kReady) {
+      received = r.take_next(got);
+    } else {
+      // Discovery is per side: the peer's echo writer may not have matched our reader when
+      // it echoed (VOLATILE: that echo is gone). The same sample again is the same test.
+      w.write(sent);
+    }
   }
   ASSERT_TRUE(received) << spec.name << ": no echo within 20 s";
   EXPECT_TRUE(ut::differing_fields(sent, got).empty())
