@@ -47,6 +47,18 @@ def main():
     for key, unit in KEYS:
         label = key + (" (%s)" % unit if unit else "")
         print("  %-*s  %s" % (width + 10, label, fmt(s.get(key))))
+    topics = s.get("topics", {})
+    if topics:
+        print("  topics (published / recorded / lost):")
+        for name, t in sorted(topics.items()):
+            print("    %-16s %s / %s / %s" % (name, fmt(t.get("published")), fmt(t.get("recorded")),
+                                             fmt(t.get("lost"))))
+    rec = s.get("recorder")
+    if rec:
+        print("  recorder: %s rows, %.1f MB payload, backlog max %s, cpu share %s; check %s" % (
+            fmt(rec.get("rows")), (rec.get("payload_bytes") or 0) / 1e6, fmt(rec.get("backlog_max")),
+            fmt(rec.get("cpu_share")), "ok" if (s.get("recording_check") or {}).get("ok") else
+            fmt((s.get("recording_check") or {}).get("mismatches"))))
     procs = s.get("processes", {})
     if procs:
         print("  processes: " + "; ".join(

@@ -7,8 +7,8 @@
 // The main thread takes every sample with its DDS metadata (writer GUID, sequence number,
 // source and reception timestamps), serialises it as on the wire and buffers it; every
 // recorder.flush_ms it commits the buffer in one transaction, so a crash or SIGKILL loses at
-// most that much. Sequence numbers are checked per writer: a gap is a lost sample, counted and
-// reported (never silent). A backlog (samples received by DDS but not yet taken) above
+// most that much. Sequence numbers are checked per writer from 1: a gap (or a late first
+// sample) is a lost sample, counted and reported (never silent). A backlog (samples received by DDS but not yet taken) above
 // kBacklogWarn puts health in degraded with the figure. On SIGINT/SIGTERM it keeps draining
 // until recorder.quiet_ms pass without a sample (the other nodes stop at the same time), then
 // commits, marks the file closed and writes its metrics: summary.topics (recorded, lost per
@@ -76,6 +76,9 @@ class TypedChannel : public Channel {
       auto [it, fresh] = last_seq_.try_emplace(meta_.writer, meta_.sequence);
       if (fresh) {
         ++stats.writers;
+        // A writer's first sequence number is 1: what it wrote before we matched it is lost
+        // to the recording too (for the latched topics, superseded in its history).
+        stats.gaps += meta_.sequence - 1;
       } else {
         if (meta_.sequence > it->second + 1) stats.gaps += meta_.sequence - it->second - 1;
         it->second = std::max(it->second, meta_.sequence);
