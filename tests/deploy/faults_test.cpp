@@ -139,6 +139,9 @@ Outcome run(const std::string& tag, const std::vector<std::string>& sets,
   ud::Reader<uvms::Command> commands(p, ud::topics::kCommand,
                                      ud::topics::kCommand.reader_all_profile);
   ud::Reader<uvms::Health> health(p, ud::topics::kHealth, ud::topics::kHealth.reader_all_profile);
+  // A gains reader too: the optimiser waits for as many gains readers as the plant waits for
+  // state readers (this test is one of those) before its first solution.
+  ud::Reader<uvms::Gains> gains(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile);
   std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(),
                                 "up",
                                 (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(),
@@ -187,6 +190,7 @@ Outcome run(const std::string& tag, const std::vector<std::string>& sets,
         o.first_no_estimate = std::min(o.first_no_estimate, c.state_seq());
       }
     });
+    gains.take_all([](const uvms::Gains&) {});
     health.take_all([&](const uvms::Health& h) {
       auto& v = o.health[h.node().to_string()];
       HealthSample sample{h.node_state(), h.text().to_string(), h.stale_inputs()};

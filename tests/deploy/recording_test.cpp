@@ -48,6 +48,8 @@ RunResult run(const std::string& tag, const std::vector<std::string>& sets,
   ud::Participant p({.domain = lease.domain(), .profiles_file = ut::profiles_file(),
                      .name = "recording-test"});
   ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
+  // The optimiser waits for as many gains readers as the plant waits for state readers.
+  ud::Reader<uvms::Gains> gains(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile);
   std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(), "up",
                                 (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(),
                                 "--out", r.dir.string(), "--domain", std::to_string(lease.domain()),
@@ -73,6 +75,7 @@ RunResult run(const std::string& tag, const std::vector<std::string>& sets,
         r.killed = !pids.empty();
       }
     }
+    gains.take_all([](const uvms::Gains&) {});
     status = compose.wait(0ms);
     if (!status) states.wait(20ms);
   }
