@@ -20,10 +20,11 @@ add_dependencies(gains_test uvms-compose uvms-plant uvms-observer uvms-controlle
 gtest_discover_tests(gains_test PROPERTIES LABELS "integration" TIMEOUT 300)
 
 add_executable(faults_test faults_test.cpp)
-target_link_libraries(faults_test PRIVATE uvms_dds uvms_config uvms_test_support
+target_link_libraries(faults_test PRIVATE uvms_dds uvms_bag uvms_config uvms_test_support
                                           nlohmann_json::nlohmann_json GTest::gtest_main)
 uvms_target_defaults(faults_test)
-add_dependencies(faults_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer)
+add_dependencies(faults_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer
+                 uvms-recorder)
 # Realtime fault runs judge wall-clock behaviour: not alongside CPU-heavy tests.
 gtest_discover_tests(faults_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)
 

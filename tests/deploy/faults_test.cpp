@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "dds/endpoint.hpp"
+#include "recorder/bag.hpp"
 #include "tests/support/test_support.hpp"
 
 using namespace std::chrono_literals;
@@ -252,9 +253,23 @@ void expect_controller_degraded(const Outcome& o) {
   EXPECT_GT(degraded, 0u);
   EXPECT_NE(degraded, ~0ULL);
   EXPECT_EQ(field(c, "summary").value("deterministic", true), false);
-  // Every degraded step is a command flagged "no estimate", and none before the kill.
-  EXPECT_EQ(o.no_estimate_commands, degraded);
-  EXPECT_GE(o.first_no_estimate, o.kill_seq);
+  // Every degraded step is a command flagged "no estimate", and none before the kill. Counted
+  // in the run's recording (the recorder matched the controller before its first command;
+  // this test's own reader may match later under load and miss the first ones).
+  std::uint64_t flagged = 0, first_flagged = std::numeric_limits<std::uint64_t>::max();
+  uvms::bag::BagReader bag(o.out / "run.db");
+  bag.for_each(bag.topic("uvms/command").id, [&](const uvms::bag::Row& row) {
+    uvms::Command c;
+    if (ud::deserialize(row.payload.data(), row.payload.size(), c) &&
+        (c.flags() & uvms::kCommandNoEstimate) != 0) {
+      ++flagged;
+      first_flagged = std::min(first_flagged, c.state_seq());
+    }
+    return true;
+  });
+  EXPECT_EQ(flagged, degraded);
+  EXPECT_GE(first_flagged, o.kill_seq);
+  EXPECT_LE(o.no_estimate_commands, flagged);  // what this test saw live is a subset
   EXPECT_TRUE(o.saw_health("controller", uvms::NODE_DEGRADED, "no uvms/estimate"))
       << o.health_trace("controller");
   EXPECT_TRUE(std::isfinite(num(o.summary, "ee_error_final_m")));
