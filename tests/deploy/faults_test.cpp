@@ -259,11 +259,11 @@ void expect_controller_degraded(const Outcome& o) {
   std::uint64_t flagged = 0, first_flagged = std::numeric_limits<std::uint64_t>::max();
   uvms::bag::BagReader bag(o.out / "run.db");
   bag.for_each(bag.topic("uvms/command").id, [&](const uvms::bag::Row& row) {
-    uvms::Command c;
-    if (ud::deserialize(row.payload.data(), row.payload.size(), c) &&
-        (c.flags() & uvms::kCommandNoEstimate) != 0) {
+    uvms::Command cmd;
+    if (ud::deserialize(row.payload.data(), row.payload.size(), cmd) &&
+        (cmd.flags() & uvms::kCommandNoEstimate) != 0) {
       ++flagged;
-      first_flagged = std::min(first_flagged, c.state_seq());
+      first_flagged = std::min(first_flagged, cmd.state_seq());
     }
     return true;
   });
