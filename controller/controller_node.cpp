@@ -26,6 +26,7 @@
 
 #include "controller/controller.hpp"
 #include "controller/gains_selection.hpp"
+#include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/gains_message.hpp"
 #include "dds/node.hpp"
@@ -35,21 +36,12 @@
 
 using namespace std::chrono_literals;
 namespace ud = uvms::dds;
+using uvms::dds::seconds;
+using uvms::dds::vec12;
 using uvms::model::Vec12;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-template <class A>
-Vec12 vec12(const A& a) {
-  Vec12 v;
-  for (int i = 0; i < 12; ++i) v(i) = a[static_cast<std::size_t>(i)];
-  return v;
-}
-
-std::chrono::nanoseconds seconds(double s) {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
-}
 
 // The last estimates by state_seq (the observer may be a sample ahead of the one we need).
 class EstimateRing {

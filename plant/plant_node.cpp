@@ -21,6 +21,7 @@
 #include <string>
 
 #include "controller/gains_selection.hpp"
+#include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/node.hpp"
 #include "model/params_io.hpp"
@@ -29,6 +30,7 @@
 #include "plant/run_stats.hpp"
 
 namespace ud = uvms::dds;
+using uvms::dds::seconds;
 namespace um = uvms::model;
 namespace up = uvms::plant;
 namespace uc = uvms::config;
@@ -76,10 +78,6 @@ void fill_truth(const up::TruthSample& t, std::uint32_t vehicle, uvms::Truth& m)
   put(m.tau_ext(), t.tau_ext);
   put(m.tau_lumped(), t.tau_lumped);
   put(m.current(), t.current);
-}
-
-std::chrono::nanoseconds seconds(double s) {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(s));
 }
 
 nlohmann::json to_json(const um::Vec12& v) {

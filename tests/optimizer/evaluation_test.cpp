@@ -14,20 +14,19 @@
 #include "optimizer/evaluation.hpp"
 #include "sim/simulation.hpp"
 #include "tests/support/malloc_counter.hpp"
+#include "tests/optimizer/snapshot_support.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace {
+
+using uvms::testing::grasp;
+using uvms::testing::harness_snapshot;
 
 using uvms::opt::dof_gamma2;
 using uvms::opt::Evaluator;
 using uvms::opt::kDim;
 using uvms::opt::kPerDof;
 using uvms::opt::Snapshot;
-
-uvms::config::Scenario grasp(const std::vector<std::string>& sets = {}) {
-  return uvms::config::load_scenario(uvms::testing::source_dir() / "deploy/scenarios/grasp.yaml",
-                                     sets);
-}
 
 double uniform(std::mt19937_64& rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
@@ -41,25 +40,6 @@ void chol(const Eigen::Matrix2d& X, double& l11, double& l21, double& l22) {
 }
 
 // A snapshot of the harness's closed loop at step k (state, reference, estimate of state k).
-Snapshot harness_snapshot(const uvms::config::Scenario& s, std::uint64_t k) {
-  uvms::sim::Simulation sim(s);
-  Snapshot snap;
-  while (!sim.done()) {
-    const auto& v = sim.step();
-    if (v.k == k) {
-      snap.state_seq = k;
-      snap.q = v.state->q;
-      snap.dq = v.state->dq;
-      snap.q_d = v.reference->q_d;
-      snap.dq_d = v.reference->dq_d;
-      snap.ddq_d = v.reference->ddq_d;
-      snap.tau_c = *v.estimate;
-      snap.law = s.controller.law;
-      break;
-    }
-  }
-  return snap;
-}
 
 std::vector<std::string> gain_sets() {
   std::vector<std::string> v;

@@ -10,36 +10,15 @@
 #include "optimizer/kleinman.hpp"
 #include "optimizer/solver.hpp"
 #include "sim/simulation.hpp"
+#include "tests/optimizer/snapshot_support.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace {
 
+using uvms::testing::grasp;
+using uvms::testing::harness_snapshot;
+
 using uvms::opt::Snapshot;
-
-uvms::config::Scenario grasp(const std::vector<std::string>& sets = {}) {
-  return uvms::config::load_scenario(uvms::testing::source_dir() / "deploy/scenarios/grasp.yaml",
-                                     sets);
-}
-
-Snapshot harness_snapshot(const uvms::config::Scenario& s, std::uint64_t k) {
-  uvms::sim::Simulation sim(s);
-  Snapshot snap;
-  while (!sim.done()) {
-    const auto& v = sim.step();
-    if (v.k == k) {
-      snap.state_seq = k;
-      snap.q = v.state->q;
-      snap.dq = v.state->dq;
-      snap.q_d = v.reference->q_d;
-      snap.dq_d = v.reference->dq_d;
-      snap.ddq_d = v.reference->ddq_d;
-      snap.tau_c = *v.estimate;
-      snap.law = s.controller.law;
-      break;
-    }
-  }
-  return snap;
-}
 
 struct Fixture {
   uvms::config::Scenario s = grasp();
