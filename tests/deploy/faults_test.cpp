@@ -313,7 +313,7 @@ TEST(Faults, ObserverKilledInLockstepTheControllerDegradesAndTheRunCompletes) {
 // command, and the end effector stays near the path (a healthy 6 s run: 6 mm max; tau_c = 0
 // from t = 1.5 s with the fix below, measured: 0 safe steps, 83 mm max after the 200 N step
 // at t = 5 s; the plant on its safe command: 1.8 m).
-// DISABLED: node bug (reported). After the first 0.5 s estimate timeout (equal to the plant's
+// Guards a fixed node bug. Before the fix, after the first 0.5 s estimate timeout (equal to the plant's
 // command timeout, so the plant times out too) the controller still waits 2 dt + 2 ms = 4 ms
 // of wall time per state for the missing estimate, while the degraded plant waits only 1 ms
 // per step: the controller falls ever further behind, its commands arrive stale, and the plant
@@ -358,7 +358,7 @@ TEST(Faults, ObserverKilledInRealtimeTheControllerKeepsRunning) {
 }
 
 // ... and it must notice: tau_c = 0 (flags kCommandNoEstimate), degraded steps counted,
-// health degraded. DISABLED: node bug (reported). In realtime the controller takes
+// health degraded. Guards a fixed node bug: in realtime the controller took
 // ring_.newest(), the newest estimate ever received, with no age check: once the observer is
 // dead it applies the last estimate forever (measured: observer killed at t = 1.8 s, 3.2 s of
 // stale estimate, degraded_steps 0, no kCommandNoEstimate flag, health never degraded).

@@ -87,20 +87,3 @@ TEST(Solver, SameSeedSameSolutionAndWarmStartNeverWorse) {
   EXPECT_NE(uvms::opt::solve_seed(1, 0, 3), uvms::opt::solve_seed(1, 1, 3));
   EXPECT_NE(uvms::opt::solve_seed(1, 0, 3), uvms::opt::solve_seed(1, 0, 4));
 }
-
-TEST(Solver, DISABLED_WolfPackFullBudget) {
-  Fixture f;
-  const Snapshot snap = harness_snapshot(f.s, 5500);
-  for (std::uint64_t budget : {20000ull, 200000ull}) {
-    uvms::opt::GainsSolver solver(f.nominal, f.s, 0);
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto sol = solver.solve(snap, 0, {}, budget, true);
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("budget %llu: cost %.6g evals %llu %.0f ms; trace:", static_cast<unsigned long long>(budget),
-                sol.eval.cost, static_cast<unsigned long long>(sol.evals), ms);
-    for (std::size_t i = 0; i < sol.trace.size(); i += std::max<std::size_t>(1, sol.trace.size() / 10)) std::printf(" %llu:%.4g", static_cast<unsigned long long>(sol.trace[i].evals), sol.trace[i].best);
-    std::printf(" gamma2 %.5g", sol.eval.gamma2);
-    std::printf("\n");
-  }
-}
