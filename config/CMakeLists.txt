@@ -7,6 +7,7 @@ add_library(uvms_config STATIC
   node_cli.cpp
   overrides.cpp
   scenario.cpp
+  study.cpp
   schema.cpp
   yaml_reader.cpp
 )

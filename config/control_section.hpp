@@ -63,8 +63,10 @@ void Visit(Archive& a, ReferenceSection& s) {
 struct ControllerSection {
   ControlLaw law = ControlLaw::kProposed;
   double rate_hz = 1000.0;
-  std::array<double, 12> smc_lambda{0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 1, 1, 1, 1, 1, 1};  ///< 1/s
-  std::array<double, 12> smc_k1{1, 1, 1, 1, 1, 1, 2, 2, 2, 2, 2, 2};                  ///< 1/s
+  // lambda = k1 = 15 /s: the linear part of the sliding law is then e'' + 30 e' + 225 e = 0, the
+  // closed loop of the CTC laws' default gains (P = 225, V = 30), so Case 3 compares like with like.
+  std::array<double, 12> smc_lambda{15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15};  ///< 1/s
+  std::array<double, 12> smc_k1{15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15, 15};      ///< 1/s
   std::array<double, 12> smc_k2{0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2};
   std::array<double, 12> smc_phi{0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05};
   std::array<double, 12> pid_kp{2000, 2000, 2000, 2000, 2000, 2000, 800, 800, 800, 800, 800, 800};

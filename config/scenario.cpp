@@ -34,6 +34,13 @@ void Validate(SectionChecker& c, const Scenario& s) {
 
 std::filesystem::path installed_data_dir() { return UVMS_INSTALLED_DATA_DIR; }
 
+std::size_t recorders_in_graph(const Scenario& scenario) {
+  return static_cast<std::size_t>(std::count_if(
+      scenario.processes.begin(), scenario.processes.end(), [](const ProcessConfig& p) {
+        return std::filesystem::path(p.command).filename() == "uvms-recorder";
+      }));
+}
+
 std::filesystem::path resolve_data_path(const Scenario& scenario, const std::string& relative) {
   namespace fs = std::filesystem;
   const fs::path rel(relative);

@@ -1,5 +1,6 @@
 #include "controller/controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "controller/gains.hpp"
@@ -10,6 +11,20 @@ double ControllerStats::ee_rms() const {
   return steps == 0 ? 0.0 : std::sqrt(ee_sq_sum / static_cast<double>(steps));
 }
 
+double ControllerStats::gamma_p50() const {
+  if (gammas.empty()) return 0.0;
+  std::vector<double> v = gammas;  // at the end of a run only
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2 == 1) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+}
+
+void Controller::record_gamma(double gamma) {
+  if (stats_.gammas.size() < ControllerStats::kMaxGammaSets) stats_.gammas.push_back(gamma);
+  stats_.gamma_max = std::max(stats_.gamma_max, gamma);
+}
+
 Controller::Controller(const model::Model& nominal, const config::Scenario& s, const Vec12& q0,
                        double dt)
     : reference_(nominal, s.target, s.reference, s.initial, s.plant, q0, dt),
@@ -17,6 +32,8 @@ Controller::Controller(const model::Model& nominal, const config::Scenario& s, c
       bounds_(s.gains),
       dt_(dt) {
   law_.set_gains(default_gains(s.gains));
+  stats_.gammas.reserve(ControllerStats::kMaxGammaSets);
+  record_gamma(law_.gains().gamma);
 }
 
 const LawOutput& Controller::step(std::uint64_t k, const Vec12& q, const Vec12& dq,
@@ -25,6 +42,7 @@ const LawOutput& Controller::step(std::uint64_t k, const Vec12& q, const Vec12& 
     law_.set_gains(*pending_);
     pending_.reset();
     ++stats_.gains_updates;
+    record_gamma(law_.gains().gamma);
   }
   const ReferenceSample& ref = reference_.step(static_cast<double>(k) * dt_);
   input_.q = q;

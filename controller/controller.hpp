@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "config/scenario.hpp"
 #include "controller/laws.hpp"
@@ -24,6 +25,13 @@ struct ControllerStats {
   std::uint64_t no_estimate_steps = 0;
   double ee_sq_sum = 0, ee_max = 0, ee_last = 0;  ///< |true FK - path point| (m)
   double ee_rms() const;
+  /// gamma of every gain set applied (the default one first); reserved at construction, so a
+  /// switch never allocates: beyond kMaxGammaSets sets only gamma_max follows.
+  static constexpr std::size_t kMaxGammaSets = 8192;
+  std::vector<double> gammas;
+  double gamma_max = 0;
+  /// Median of `gammas` (0 if empty).
+  double gamma_p50() const;
 };
 
 class Controller {
@@ -58,6 +66,7 @@ class Controller {
   std::optional<GainSet> pending_;
   std::uint64_t pending_step_ = 0;
   LawInput input_;
+  void record_gamma(double gamma);
   ControllerStats stats_;
   double dt_;
 };

@@ -105,8 +105,11 @@ class ControllerNode {
     // Command 0 and estimate 0 must not be lost (VOLATILE streams): wait for the peers, give
     // their side of the match a moment, and only then subscribe to uvms/state, which is what
     // the plant waits for before it publishes state 0.
+    // The plant and the recorder read commands, the recorder references.
+    const auto recorders = uvms::config::recorders_in_graph(s_);
     if (estimates_) estimates_->wait_for_writers(1, discovery);
-    commands_.wait_for_readers(1, discovery);
+    commands_.wait_for_readers(1 + recorders, discovery);
+    if (recorders > 0) references_.wait_for_readers(recorders, discovery);
     std::this_thread::sleep_for(200ms);
     states_.emplace(rt_.participant(), ud::topics::kState, ud::topics::kState.reader_all_profile);
     rt_.health().set_state(uvms::NODE_RUNNING, "waiting for uvms/state");
@@ -345,8 +348,13 @@ class ControllerNode {
       sum["ee_error_final_m"] = c.ee_last;
       sum["ee_error_max_m"] = c.ee_max;
       sum["saturated_steps"] = c.saturated_steps;
-      const double g = controller_->law().gains().gamma;
-      sum["gamma"] = {{"p50", g}, {"max", g}};
+      // Over the gain sets applied; smc and pid use no gains, so they have no gamma.
+      const auto traits = controller_->law().traits();
+      if (traits.uses_hinf || traits.optimised) {
+        sum["gamma"] = {{"p50", c.gamma_p50()}, {"max", c.gamma_max}};
+      } else {
+        sum["gamma"] = nullptr;
+      }
       sum["deterministic"] = degraded_steps_ == 0 && s_.clock == uvms::config::Clock::kLockstep;
       auto& m = rt_.metrics()["controller"];
       m["steps"] = c.steps;

@@ -111,8 +111,10 @@ int run(ud::NodeRuntime& rt) {
       const Vec12 q = vec12(st.q()), dq = vec12(st.dq());
       if (!est) {
         est.emplace(nominal, s, q, dq, dt);
-        // Estimate 0 must reach the controller: wait until our writer sees its reader.
-        estimates.wait_for_readers(1, seconds(s.dds.discovery_timeout_s));
+        // Estimate 0 must reach the controller, the plant and the recorder: wait until our
+        // writer sees the plant's reader and the recorder's (the controller waits for us).
+        estimates.wait_for_readers(1 + uvms::config::recorders_in_graph(s),
+                                   seconds(s.dds.discovery_timeout_s));
       } else {
         if (const auto g = select_gains(st.seq())) {
           // The controller's validation, so both switch to the same set or neither does.

@@ -158,6 +158,10 @@ class PlantNode {
     if (readers > 0 && state_w_.wait_for_readers(readers, left()) != ud::WaitResult::kReady) {
       peers_missing_ = true;
     }
+    // uvms/truth is read by the recorder only: it must hear truth 0 (VOLATILE stream).
+    if (const auto rec = uvms::config::recorders_in_graph(s_); rec > 0) {
+      truth_w_.wait_for_readers(rec, left());
+    }
   }
 
   // --- publishing -------------------------------------------------------------------------

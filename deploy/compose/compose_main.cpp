@@ -21,6 +21,7 @@
 #include "config/loader.hpp"
 #include "config/metrics.hpp"
 #include "config/node_cli.hpp"
+#include "deploy/compose/study_runner.hpp"
 #include "deploy/compose/supervisor.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/signals.hpp"
@@ -179,6 +180,12 @@ class Run {
     std::string outcome = start_all();
     if (outcome.empty()) outcome = watch();
     clear_progress();
+    // Recorders last: they hear every sample the other nodes write until they exit.
+    const auto is_recorder = [](const Child& c) {
+      return fs::path(c.config.command).filename() == "uvms-recorder";
+    };
+    uvms::compose::stop_all(children_, [&](const std::string& m) { say(m); },
+                            [&](const Child& c) { return !is_recorder(c); });
     uvms::compose::stop_all(children_, [&](const std::string& m) { say(m); });
     poll_health();
     render_plots();
@@ -495,6 +502,15 @@ class Run {
   std::string plots_;
 };
 
+// Problems of SCENARIO with SETS, as one-line messages (empty if it can run).
+std::vector<std::string> scenario_problems(const std::string& scenario, const std::vector<std::string>& sets) {
+  try {
+    return check_environment(expand_optimizers(uc::load_scenario(scenario, sets)));
+  } catch (const uc::ConfigError& e) {
+    return {e.what()};
+  }
+}
+
 int cmd_up(const UpOptions& o) {
   uc::Scenario s = expand_optimizers(uc::load_scenario(o.scenario, o.sets));
   const auto errors = check_environment(s);
@@ -527,6 +543,21 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--set", vsets, "override a scenario key: key.path=value (repeatable)")
       ->allow_extra_args(false);
   auto* def_cmd = app.add_subcommand("defaults", "print every scenario key with unit, default, range");
+  uvms::compose::StudyOptions study;
+  auto* study_cmd = app.add_subcommand(
+      "study", "run a study (deploy/studies/*.yaml): every member over its seeds, then the overlay "
+               "figures and DIR/results.md");
+  study_cmd->add_option("file", study.file, "study YAML file")->required();
+  study_cmd->add_option("--out", study.out, "study folder (default runs/NAME-TIMESTAMP)");
+  study_cmd->add_option("--set", study.sets, "override a scenario key of every member (repeatable)")
+      ->allow_extra_args(false);
+  study_cmd->add_option("--members", study.members, "run only these members (comma-separated)")
+      ->delimiter(',');
+  study_cmd->add_option("--seeds", study.seeds, "seeds per member instead of the study's")
+      ->check(CLI::Range(1, 100));
+  study_cmd->add_option("--domain", study.domain, "DDS domain of the runs")->check(CLI::Range(0, 232));
+  study_cmd->add_flag("--resume", study.resume, "keep the runs of --out that completed before");
+  study_cmd->add_flag("--quiet", study.quiet, "no progress line in the runs");
   CLI11_PARSE(app, argc, argv);
   try {
     if (def_cmd->parsed()) {
@@ -534,6 +565,21 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (val_cmd->parsed()) return cmd_validate(vfile, vsets);
+    if (study_cmd->parsed()) {
+      return uvms::compose::run_study(
+          study,
+          [](const std::string& scenario, const std::vector<std::string>& sets, const std::string& out,
+             std::optional<int> domain, bool quiet) {
+            UpOptions o;
+            o.scenario = scenario;
+            o.sets = sets;
+            o.out = out;
+            o.domain = domain;
+            o.quiet = quiet;
+            return cmd_up(o);
+          },
+          scenario_problems);
+    }
     return cmd_up(up);
   } catch (const uc::ConfigError& e) {
     std::fprintf(stderr, "uvms-compose: %s\n", e.what());

@@ -118,13 +118,14 @@ bool reap(Child& c) {
 }
 
 void stop_all(std::vector<Child>& children,
-              const std::function<void(const std::string&)>& on_event) {
+              const std::function<void(const std::string&)>& on_event,
+              const std::function<bool(const Child&)>& only) {
   using clock = std::chrono::steady_clock;
   std::vector<clock::time_point> deadline(children.size());
   // Reverse start order: consumers stop before the producers they depend on.
   for (std::size_t k = children.size(); k-- > 0;) {
     auto& c = children[k];
-    if (c.pid <= 0) continue;
+    if (c.pid <= 0 || (only && !only(c))) continue;
     ::kill(-c.pid, SIGINT);
     deadline[k] = clock::now() + std::chrono::duration_cast<clock::duration>(
                                      std::chrono::duration<double>(c.config.stop_grace_s));
@@ -133,7 +134,7 @@ void stop_all(std::vector<Child>& children,
     bool any = false;
     for (std::size_t k = 0; k < children.size(); ++k) {
       auto& c = children[k];
-      if (c.pid <= 0) continue;
+      if (c.pid <= 0 || (only && !only(c))) continue;
       if (reap(c)) continue;
       if (clock::now() >= deadline[k]) {
         on_event(c.config.name + " did not stop within " +
@@ -150,6 +151,66 @@ void stop_all(std::vector<Child>& children,
     }
     if (!any) return;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+}  // namespace uvms::compose
+
+namespace uvms::compose {
+
+int run_tool(const std::vector<std::string>& args, const std::filesystem::path& log,
+             const std::function<bool()>& stop_requested) {
+  std::vector<std::string> store = args;
+  std::vector<char*> argv;
+  for (auto& a : store) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  int log_fd = -1;
+  if (!log.empty()) {
+    log_fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (log_fd < 0) {
+      throw std::runtime_error("cannot open log '" + log.string() + "': " + std::strerror(errno));
+    }
+  }
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    if (log_fd >= 0) ::close(log_fd);
+    throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
+  }
+  if (pid == 0) {  // child: only async-signal-safe calls until exec
+    ::setpgid(0, 0);
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (log_fd >= 0) {
+      ::dup2(log_fd, 1);
+      ::dup2(log_fd, 2);
+    }
+    const int null_fd = ::open("/dev/null", O_RDONLY);
+    if (null_fd >= 0) ::dup2(null_fd, 0);
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    ::execvp(argv[0], argv.data());
+    const char msg[] = "uvms-compose: exec failed\n";
+    (void)!::write(2, msg, sizeof msg - 1);
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);
+  if (log_fd >= 0) ::close(log_fd);
+  using clock = std::chrono::steady_clock;
+  std::optional<clock::time_point> kill_at;
+  for (;;) {
+    int st = 0;
+    const pid_t r = ::waitpid(pid, &st, WNOHANG);
+    if (r == pid) {
+      ::kill(-pid, SIGKILL);  // leftovers of its process group
+      if (WIFEXITED(st)) return WEXITSTATUS(st);
+      return WIFSIGNALED(st) ? 128 + WTERMSIG(st) : 1;
+    }
+    if (!kill_at && stop_requested && stop_requested()) {
+      ::kill(-pid, SIGINT);
+      kill_at = clock::now() + std::chrono::seconds(10);
+    }
+    if (kill_at && clock::now() >= *kill_at) ::kill(-pid, SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
 }
 

@@ -43,6 +43,19 @@ bool reap(Child& c);
 
 /// Stops every running child: SIGINT to each process group, waits up to each child's
 /// stop_grace_s, then SIGKILL. Returns when none is left. on_event reports what happened.
-void stop_all(std::vector<Child>& children, const std::function<void(const std::string&)>& on_event);
+/// `only`, when given, limits the stop to the children it accepts.
+void stop_all(std::vector<Child>& children, const std::function<void(const std::string&)>& on_event,
+              const std::function<bool(const Child&)>& only = {});
+
+}  // namespace uvms::compose
+
+namespace uvms::compose {
+
+/// Runs a tool to completion in its own process group (signals unblocked, stdin /dev/null,
+/// stdout and stderr to `log`, or inherited when `log` is empty). While it runs, polls
+/// `stop_requested` every 100 ms; once true, sends SIGINT to the tool (SIGKILL 10 s later).
+/// Returns its exit code (128 + signal if killed). Throws std::runtime_error if it cannot start.
+int run_tool(const std::vector<std::string>& argv, const std::filesystem::path& log,
+             const std::function<bool()>& stop_requested);
 
 }  // namespace uvms::compose

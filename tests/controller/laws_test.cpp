@@ -13,6 +13,7 @@
 #include "controller/riccati.hpp"
 #include "model/params_io.hpp"
 #include "plant/plant.hpp"
+#include "tests/support/malloc_counter.hpp"
 #include "tests/support/test_support.hpp"
 
 namespace uc = uvms::control;
@@ -111,6 +112,44 @@ TEST(Laws, NonFiniteInputGivesZeroThrustAndInvalid) {
   const auto& out = law.compute(in, 1e-3);
   EXPECT_FALSE(out.valid);
   EXPECT_TRUE(out.tau_body.isZero());
+}
+
+// The 1 kHz path: after construction, no law allocates in compute() (the PID's first call
+// initialises its history, so it is in the counted calls too).
+TEST(Laws, EveryLawComputesWithoutAllocating) {
+  if (!UVMS_TEST_COUNT_MALLOC) GTEST_SKIP() << "allocation counting needs glibc without sanitizers";
+  const um::Model m(shipped());
+  using L = uvms::config::ControlLaw;
+  for (const L law_id : {L::kProposed, L::kCtcNdo, L::kCtcHinf, L::kCtc, L::kSmc, L::kPid,
+                         L::kHinfKleinman}) {
+    SCOPED_TRACE(std::string(uvms::config::enum_name(law_id)));
+    uc::ControlLaw law(m, law_id, {}, {});
+    law.set_gains(uc::default_gains({}));
+    uc::LawInput in;
+    in.q = grasp_q();
+    in.q_d = in.q;
+    in.q_d(2) += 0.01;
+    in.dq(7) = 0.1;
+    in.tau_c.setConstant(1.0);
+    in.have_estimate = true;
+    double sink = 0;
+    g_allocs = 0;
+    g_count_allocs = true;
+    for (int k = 0; k < 100; ++k) {
+      in.q_d(0) = 1e-4 * k;
+      sink += law.compute(in, 1e-3).tau_body(2);
+    }
+    g_count_allocs = false;
+    EXPECT_EQ(g_allocs.load(), 0);
+    EXPECT_TRUE(std::isfinite(sink));
+  }
+  // The counter is live: an allocation while counting is seen.
+  g_allocs = 0;
+  g_count_allocs = true;
+  auto* p = new std::vector<double>(100);
+  g_count_allocs = false;
+  delete p;
+  EXPECT_GE(g_allocs.load(), 1);
 }
 
 TEST(Laws, SaturatesToEq39AndFlagsIt) {

@@ -39,3 +39,13 @@ if(TARGET uvms-bag)
 endif()
 # Realtime recording judges wall-clock behaviour: not alongside CPU-heavy tests.
 gtest_discover_tests(recording_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)
+
+add_executable(study_test study_test.cpp)
+target_link_libraries(study_test PRIVATE uvms_test_support nlohmann_json::nlohmann_json GTest::gtest_main)
+uvms_target_defaults(study_test)
+add_dependencies(study_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer
+                 uvms-recorder)
+if(TARGET uvms-bag)
+  add_dependencies(study_test uvms-bag)
+endif()
+gtest_discover_tests(study_test PROPERTIES LABELS "integration" TIMEOUT 600)
