@@ -16,7 +16,8 @@ namespace {
 bool valid_member_name(const std::string& n) {
   if (n.empty() || n.size() > kMaxProcessNameLength) return false;
   for (char ch : n) {
-    if (!((ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-')) return false;
+    if (!((ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-'))
+      return false;
   }
   return true;
 }
@@ -45,11 +46,13 @@ void Validate(SectionChecker& c, const Study& s) {
                                            enum_choices<OptAlgorithm>(", ") + ")");
       }
       if (*a == OptAlgorithm::kReference) {
-        c.fail({"members", i, "name"},
-               "reference always runs in a compare study (it is the ratios' yardstick); leave it out");
+        c.fail(
+            {"members", i, "name"},
+            "reference always runs in a compare study (it is the ratios' yardstick); leave it out");
       }
       if (!m.set.empty()) {
-        c.fail({"members", i, "set"}, "compare members share one run: put overrides in the study's set");
+        c.fail({"members", i, "set"},
+               "compare members share one run: put overrides in the study's set");
       }
     }
   }

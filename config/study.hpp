@@ -42,7 +42,8 @@ struct StudyMember {
 
 template <class Archive>
 void Visit(Archive& a, StudyMember& s) {
-  a.Field("name", s.name, {.help = "member name (folder, legend): 1-31 of a-z 0-9 _ -", .required = true});
+  a.Field("name", s.name,
+          {.help = "member name (folder, legend): 1-31 of a-z 0-9 _ -", .required = true});
   a.Field("label", s.label, {.help = "legend text (default: the name)"});
   a.Field("set", s.set, {.help = "key.path=value overrides of this member (after the study's)"});
   a.Field("paper", s.paper, {.help = "what the paper reports for this member"});
@@ -54,15 +55,15 @@ void Validate(SectionChecker& c, const StudyMember& s);
 struct Study {
   std::string name{};
   std::string title{};
-  std::string figures{};           ///< the paper's figures this study regenerates, e.g. "Fig. 7"
+  std::string figures{};  ///< the paper's figures this study regenerates, e.g. "Fig. 7"
   StudyKind kind = StudyKind::kRuns;
-  std::string scenario{};          ///< relative to the study file's folder (or absolute)
+  std::string scenario{};  ///< relative to the study file's folder (or absolute)
   int seeds = 5;
   std::uint64_t seed_start = 1;
   std::vector<std::string> set{};  ///< overrides of every member
   std::vector<StudyMember> members{};
-  std::string detail_member{};     ///< kind runs: member whose own plots are copied (Figs. 12-14)
-  std::string paper{};             ///< the paper's claim for the study as a whole
+  std::string detail_member{};  ///< kind runs: member whose own plots are copied (Figs. 12-14)
+  std::string paper{};          ///< the paper's claim for the study as a whole
 
   std::filesystem::path source_file{};  ///< set by load_study (absolute)
 
@@ -74,13 +75,16 @@ void Visit(Archive& a, Study& s) {
   a.Field("name", s.name, {.help = "study name", .required = true});
   a.Field("title", s.title, {.help = "heading of the results"});
   a.Field("figures", s.figures, {.help = "the paper's figures it regenerates"});
-  a.Field("kind", s.kind, {.help = "runs: uvms-compose up per member and seed; compare: uvms-optimizer compare"});
-  a.Field("scenario", s.scenario, {.help = "scenario file, relative to the study file", .required = true});
+  a.Field("kind", s.kind,
+          {.help = "runs: uvms-compose up per member and seed; compare: uvms-optimizer compare"});
+  a.Field("scenario", s.scenario,
+          {.help = "scenario file, relative to the study file", .required = true});
   a.Field("seeds", s.seeds, {.min = 1, .max = 100, .help = "seeds per member (compare: repeats)"});
   a.Field("seed_start", s.seed_start, {.min = 1, .help = "first scenario seed"});
   a.Field("set", s.set, {.help = "key.path=value overrides of every member"});
   a.Field("members", s.members, {.help = "what is compared", .required = true});
-  a.Field("detail_member", s.detail_member, {.help = "member whose per-run figures are kept (runs)"});
+  a.Field("detail_member", s.detail_member,
+          {.help = "member whose per-run figures are kept (runs)"});
   a.Field("paper", s.paper, {.help = "the paper's claim for the study"});
 }
 

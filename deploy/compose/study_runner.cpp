@@ -12,8 +12,8 @@
 
 #include "config/metrics.hpp"
 #include "config/study.hpp"
-#include "deploy/compose/supervisor.hpp"
 #include "dds/signals.hpp"
+#include "deploy/compose/supervisor.hpp"
 
 #ifndef UVMS_SOURCE_DIR
 #define UVMS_SOURCE_DIR "."
@@ -100,9 +100,8 @@ std::string command_line(const StudyOptions& o) {
 }  // namespace
 
 int run_study(const StudyOptions& o, const RunScenario& run_scenario,
-              const std::function<std::vector<std::string>(const std::string&,
-                                                           const std::vector<std::string>&)>&
-                  validate_scenario) {
+              const std::function<std::vector<std::string>(
+                  const std::string&, const std::vector<std::string>&)>& validate_scenario) {
   const uc::Study st = uc::load_study(o.file);
   const std::string scenario = uc::study_scenario_path(st).string();
   const int seeds = o.seeds.value_or(st.seeds);
@@ -131,7 +130,8 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
   std::vector<std::string> problems;
   if (st.kind == uc::StudyKind::kRuns) {
     for (const auto* m : members) {
-      for (const auto& e : validate_scenario(scenario, member_sets(st, *m, o.sets, st.seed_start))) {
+      for (const auto& e :
+           validate_scenario(scenario, member_sets(st, *m, o.sets, st.seed_start))) {
         problems.push_back("member " + m->name + ": " + e);
       }
     }
@@ -140,30 +140,26 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
     sets.insert(sets.end(), o.sets.begin(), o.sets.end());
     for (const auto& e : validate_scenario(scenario, sets)) problems.push_back(e);
   }
-  for (const auto& p : problems) std::fprintf(stderr, "uvms-compose study: %s: %s\n", o.file.c_str(), p.c_str());
+  for (const auto& p : problems)
+    std::fprintf(stderr, "uvms-compose study: %s: %s\n", o.file.c_str(), p.c_str());
   if (!problems.empty()) return 2;
 
-  const fs::path out = fs::absolute(o.out.empty() ? fs::path("runs") / (st.name + "-" + timestamp("%Y%m%d-%H%M%S"))
-                                                  : fs::path(o.out));
+  const fs::path out =
+      fs::absolute(o.out.empty() ? fs::path("runs") / (st.name + "-" + timestamp("%Y%m%d-%H%M%S"))
+                                 : fs::path(o.out));
   fs::create_directories(out / "logs");
   const auto t0 = std::chrono::steady_clock::now();
-  Json j{{"study", st.name},
-         {"title", st.title},
-         {"figures", st.figures},
-         {"kind", std::string(uc::enum_name(st.kind))},
-         {"paper", st.paper},
-         {"source_file", st.source_file.string()},
-         {"command", command_line(o)},
-         {"scenario_arg", st.scenario},
-         {"scenario", scenario},
-         {"sets", st.set},
-         {"cli_sets", o.sets},
-         {"detail_member", st.detail_member},
-         {"machine", machine()},
-         {"started", timestamp("%Y-%m-%d %H:%M:%S %Z")},
+  Json j{{"study", st.name},           {"title", st.title},
+         {"figures", st.figures},      {"kind", std::string(uc::enum_name(st.kind))},
+         {"paper", st.paper},          {"source_file", st.source_file.string()},
+         {"command", command_line(o)}, {"scenario_arg", st.scenario},
+         {"scenario", scenario},       {"sets", st.set},
+         {"cli_sets", o.sets},         {"detail_member", st.detail_member},
+         {"machine", machine()},       {"started", timestamp("%Y-%m-%d %H:%M:%S %Z")},
          {"members", Json::array()}};
   Json seed_list = Json::array();
-  for (int k = 0; k < seeds; ++k) seed_list.push_back(st.seed_start + static_cast<std::uint64_t>(k));
+  for (int k = 0; k < seeds; ++k)
+    seed_list.push_back(st.seed_start + static_cast<std::uint64_t>(k));
   j["seeds"] = seed_list;
   for (const auto* m : members) {
     j["members"].push_back({{"name", m->name},
@@ -194,14 +190,16 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
         int rc = 0;
         if (o.resume && completed_run(dir)) {
           std::printf("uvms-compose study %s: [%zu/%zu] %s seed %llu: kept (completed before)\n",
-                      st.name.c_str(), n, total, m.name.c_str(), static_cast<unsigned long long>(seed));
+                      st.name.c_str(), n, total, m.name.c_str(),
+                      static_cast<unsigned long long>(seed));
         } else {
           std::printf("uvms-compose study %s: [%zu/%zu] %s seed %llu -> %s\n", st.name.c_str(), n,
                       total, m.name.c_str(), static_cast<unsigned long long>(seed), dir.c_str());
           std::fflush(stdout);
           std::error_code ec;
           fs::remove_all(dir, ec);
-          rc = run_scenario(scenario, member_sets(st, m, o.sets, seed), dir.string(), o.domain, o.quiet);
+          rc = run_scenario(scenario, member_sets(st, m, o.sets, seed), dir.string(), o.domain,
+                            o.quiet);
           fs::remove_all(dir / "plots" / "csv", ec);  // run.db holds it all; uvms-bag export
         }
         j["members"][i]["runs"].push_back({{"seed", seed}, {"dir", dir.string()}, {"rc", rc}});
@@ -216,8 +214,8 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
     }
   } else {
     const fs::path dir = out / "compare";
-    std::vector<std::string> argv = {"uvms-optimizer", "compare", "--scenario", scenario, "--out",
-                                     dir.string()};
+    std::vector<std::string> argv = {"uvms-optimizer", "compare", "--scenario",
+                                     scenario,         "--out",   dir.string()};
     if (const auto exe = find_executable("uvms-optimizer")) argv[0] = exe->string();
     std::string algos;
     for (const auto* m : members) algos += (algos.empty() ? "" : ",") + m->name;
@@ -242,7 +240,8 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
     j["compare"] = {{"dir", dir.string()}, {"rc", rc}, {"argv", argv}};
     worst = interrupted ? 130 : rc != 0 ? 1 : 0;
     for (std::size_t i = 0; i < members.size(); ++i) {
-      j["members"][i]["runs"].push_back({{"seed", st.seed_start}, {"dir", dir.string()}, {"rc", rc}});
+      j["members"][i]["runs"].push_back(
+          {{"seed", st.seed_start}, {"dir", dir.string()}, {"rc", rc}});
     }
   }
   j["finished"] = timestamp("%Y-%m-%d %H:%M:%S %Z");
@@ -255,8 +254,9 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
   int report_rc = 0;
   {
     dds::ShutdownSignals signals(nullptr);
-    report_rc = run_tool({"/usr/bin/python3", report_script().string(), (out / "study.json").string()},
-                         {}, [&] { return signals.requested(); });
+    report_rc =
+        run_tool({"/usr/bin/python3", report_script().string(), (out / "study.json").string()}, {},
+                 [&] { return signals.requested(); });
   }
   if (report_rc != 0) {
     std::fprintf(stderr, "uvms-compose study: the report failed (exit %d); the runs are in %s\n",
@@ -264,7 +264,9 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
     return worst != 0 ? worst : 1;
   }
   std::printf("uvms-compose study %s: %s; results %s, figures %s\n", st.name.c_str(),
-              interrupted ? "interrupted" : worst == 0 ? "done" : "done with failed runs",
+              interrupted  ? "interrupted"
+              : worst == 0 ? "done"
+                           : "done with failed runs",
               (out / "results.md").c_str(), (out / "figures").c_str());
   return worst;
 }

@@ -22,13 +22,14 @@ struct StudyOptions {
   std::vector<std::string> members;  ///< subset (default: all)
   std::optional<int> seeds;          ///< instead of the study's seeds
   std::optional<int> domain;
-  bool resume = false;               ///< keep runs of DIR that completed
-  bool quiet = false;                ///< no progress line in the runs
+  bool resume = false;  ///< keep runs of DIR that completed
+  bool quiet = false;   ///< no progress line in the runs
 };
 
 /// One `uvms-compose up`: scenario file, overrides, run folder, domain, quiet -> exit code.
-using RunScenario = std::function<int(const std::string& scenario, const std::vector<std::string>& sets,
-                                      const std::string& out, std::optional<int> domain, bool quiet)>;
+using RunScenario =
+    std::function<int(const std::string& scenario, const std::vector<std::string>& sets,
+                      const std::string& out, std::optional<int> domain, bool quiet)>;
 
 /// Validates every member's scenario first (exit 2 with one line per problem), then runs.
 /// Returns 0 when every run completed and the report was written, 130/143 when interrupted,

@@ -52,7 +52,8 @@ TEST(Study, ReadsEveryKey) {
   EXPECT_EQ(s.members[1].paper, "best");
   EXPECT_EQ(s.detail_member, "b");
   // The scenario is relative to the study file's folder.
-  EXPECT_EQ(study_scenario_path(s), (f.path().parent_path() / "../scenarios/grasp.yaml").lexically_normal());
+  EXPECT_EQ(study_scenario_path(s),
+            (f.path().parent_path() / "../scenarios/grasp.yaml").lexically_normal());
 }
 
 TEST(Study, RejectsUnknownKeysWithTheirLine) {
@@ -79,8 +80,9 @@ TEST(Study, RejectsDuplicateMembersAndAnUnknownDetailMember) {
 TEST(Study, RejectsBadMemberNamesSeedsAndAMissingScenario) {
   TempFile bad_name("name: x\nscenario: s.yaml\nmembers:\n  - name: Big Law\n");
   EXPECT_EQ(error_of([&] { load_study(bad_name.path()); }),
-            bad_name.name() + ":4: members[0].name: 'Big Law' is not a valid member name (use 1-31 "
-                              "characters from a-z, 0-9, _ and -)");
+            bad_name.name() +
+                ":4: members[0].name: 'Big Law' is not a valid member name (use 1-31 "
+                "characters from a-z, 0-9, _ and -)");
   TempFile seeds("name: x\nscenario: s.yaml\nseeds: 0\nmembers:\n  - name: a\n");
   EXPECT_EQ(error_of([&] { load_study(seeds.path()); }),
             seeds.name() + ":3: seeds: 0 is out of range [1, 100]");
@@ -95,18 +97,23 @@ TEST(Study, RejectsBadMemberNamesSeedsAndAMissingScenario) {
 }
 
 TEST(Study, CompareMembersAreOptimisersWithoutOwnOverrides) {
-  TempFile ok("name: x\nkind: compare\nscenario: s.yaml\nmembers:\n  - name: pso\n  - name: kleinman\n");
+  TempFile ok(
+      "name: x\nkind: compare\nscenario: s.yaml\nmembers:\n  - name: pso\n  - name: kleinman\n");
   EXPECT_EQ(load_study(ok.path()).kind, StudyKind::kCompare);
   TempFile law("name: x\nkind: compare\nscenario: s.yaml\nmembers:\n  - name: smc\n");
   EXPECT_EQ(error_of([&] { load_study(law.path()); }),
-            law.name() + ":5: members[0].name: 'smc' is not an optimiser (expected one of wolf_pack, "
-                         "gwo, pso, ga, aco, kleinman, reference)");
+            law.name() +
+                ":5: members[0].name: 'smc' is not an optimiser (expected one of wolf_pack, "
+                "gwo, pso, ga, aco, kleinman, reference)");
   TempFile ref("name: x\nkind: compare\nscenario: s.yaml\nmembers:\n  - name: reference\n");
-  EXPECT_NE(error_of([&] { load_study(ref.path()); }).find("reference always runs"), std::string::npos);
-  TempFile sets("name: x\nkind: compare\nscenario: s.yaml\nmembers:\n  - name: ga\n    set: [seed=2]\n");
+  EXPECT_NE(error_of([&] { load_study(ref.path()); }).find("reference always runs"),
+            std::string::npos);
+  TempFile sets(
+      "name: x\nkind: compare\nscenario: s.yaml\nmembers:\n  - name: ga\n    set: [seed=2]\n");
   EXPECT_EQ(error_of([&] { load_study(sets.path()); }),
-            sets.name() + ":6: members[0].set: compare members share one run: put overrides in the "
-                          "study's set");
+            sets.name() +
+                ":6: members[0].set: compare members share one run: put overrides in the "
+                "study's set");
 }
 
 // Every shipped study loads, names the paper's members, and each member's overrides give a

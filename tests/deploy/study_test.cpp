@@ -23,7 +23,8 @@ namespace {
 
 Json read_json(const fs::path& f) { return Json::parse(ut::read_file(f)); }
 
-int run(const std::vector<std::string>& args, const fs::path& log, std::chrono::seconds timeout = 400s) {
+int run(const std::vector<std::string>& args, const fs::path& log,
+        std::chrono::seconds timeout = 400s) {
   std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(), "study"};
   argv.insert(argv.end(), args.begin(), args.end());
   ut::ChildProcess c(argv, log);
@@ -34,14 +35,20 @@ int run(const std::vector<std::string>& args, const fs::path& log, std::chrono::
 
 fs::path write_study(const fs::path& dir, const std::string& body) {
   const fs::path f = dir / "study.yaml";
-  std::ofstream(f) << "scenario: " << (ut::source_dir() / "deploy/scenarios/grasp.yaml").string() << "\n"
+  std::ofstream(f) << "scenario: " << (ut::source_dir() / "deploy/scenarios/grasp.yaml").string()
+                   << "\n"
                    << body;
   return f;
 }
 
 std::vector<std::string> common_sets(int domain) {
-  return {"--domain", std::to_string(domain), "--quiet", "--set", "duration_s=1.5",
-          "--set", "dds.profiles_file=" + ut::profiles_file().string()};
+  return {"--domain",
+          std::to_string(domain),
+          "--quiet",
+          "--set",
+          "duration_s=1.5",
+          "--set",
+          "dds.profiles_file=" + ut::profiles_file().string()};
 }
 
 double mean(const std::vector<double>& v) {
@@ -95,7 +102,8 @@ members:
       double pj = 0;
       for (int i = 6; i < 12; ++i) pj = std::max(pj, std::abs(s["tau_max_abs"][i].get<double>()));
       peak_joint.push_back(pj);
-      EXPECT_FALSE(fs::exists(run_dir / "plots/csv")) << "the CSV export is removed (run.db keeps it)";
+      EXPECT_FALSE(fs::exists(run_dir / "plots/csv"))
+          << "the CSV export is removed (run.db keeps it)";
       EXPECT_TRUE(fs::exists(run_dir / "run.db"));
       EXPECT_TRUE(fs::exists(run_dir / "plots/ee_error.png"));
       // The seed draws the model-uncertainty signs: each seed's resolved scenario has its own.
@@ -152,7 +160,8 @@ members:
   args.push_back("--members");
   args.push_back("a,zz");
   EXPECT_EQ(run(args, dir / "members.log", 60s), 2);
-  EXPECT_NE(ut::read_file(dir / "members.log").find("'zz' is not a member of ok (a)"), std::string::npos)
+  EXPECT_NE(ut::read_file(dir / "members.log").find("'zz' is not a member of ok (a)"),
+            std::string::npos)
       << ut::read_file(dir / "members.log");
 }
 
@@ -177,11 +186,13 @@ members:
          std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(20ms);
   }
-  ASSERT_TRUE(fs::exists(dir / "out/ctc/seed-2/scenario.resolved.yaml")) << ut::read_file(dir / "study.log");
+  ASSERT_TRUE(fs::exists(dir / "out/ctc/seed-2/scenario.resolved.yaml"))
+      << ut::read_file(dir / "study.log");
   c.signal(SIGINT);
   const auto status = c.wait(60s);
   ASSERT_TRUE(status.has_value()) << "uvms-compose study did not stop";
-  EXPECT_EQ(WIFEXITED(*status) ? WEXITSTATUS(*status) : -1, 130) << ut::read_file(dir / "study.log");
+  EXPECT_EQ(WIFEXITED(*status) ? WEXITSTATUS(*status) : -1, 130)
+      << ut::read_file(dir / "study.log");
   const Json study = read_json(dir / "out/study.json");
   EXPECT_EQ(study["state"], "interrupted");
   EXPECT_EQ(study["members"][0]["runs"].size(), 2u);  // seed 3 never started
@@ -189,7 +200,8 @@ members:
   const Json results = read_json(dir / "out/results.json");
   EXPECT_EQ(results["members"][0]["runs"], 1);  // seed 1 completed, seed 2 interrupted
   EXPECT_EQ(read_json(dir / "out/ctc/seed-1/summary.json")["outcome"], "completed");
-  EXPECT_TRUE(ut::processes_matching((dir / "out").string()).empty()) << "a child outlived the study";
+  EXPECT_TRUE(ut::processes_matching((dir / "out").string()).empty())
+      << "a child outlived the study";
 }
 
 TEST(Study, CompareTabulatesEveryOptimiserAgainstReference) {
