@@ -27,6 +27,10 @@ class HealthPublisher {
   /// Changes the state (published at once if it differs) and the text.
   void set_state(uvms::NodeState state, const std::string& text = {});
   uvms::NodeState state() const { return state_; }
+  /// Waits (wall clock) until at least n health readers are matched, or timeout.
+  bool wait_for_readers(std::size_t n, std::chrono::nanoseconds timeout) {
+    return writer_.wait_for_readers(n, timeout) == WaitResult::kReady;
+  }
   /// Latest simulated time and state seq the node worked on (for progress displays).
   void set_progress(std::int64_t t_ns, std::uint64_t state_seq) {
     t_ns_ = t_ns;

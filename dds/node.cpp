@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 
 #include "config/loader.hpp"
 #include "config/metrics.hpp"
@@ -77,6 +78,13 @@ int run_node(int argc, char** argv, const NodeDescription& d,
       return 2;
     }
     ShutdownSignals signals([&](int) { rt->request_stop(); });
+    // Started by uvms-compose (it sets UVMS_RUN_DIR): let compose's health reader match first,
+    // so it hears this node's states even if the run moves on at once (the last node started).
+    if (std::getenv("UVMS_RUN_DIR") != nullptr) {
+      rt->health().wait_for_readers(
+          1, std::chrono::duration_cast<std::chrono::nanoseconds>(
+                 std::chrono::duration<double>(rt->scenario().dds.discovery_timeout_s)));
+    }
     try {
       rc = body(*rt);
     } catch (const std::exception& e) {

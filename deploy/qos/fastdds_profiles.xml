@@ -31,7 +31,10 @@
       <builtin>
         <discovery_config>
           <leaseDuration><sec>10</sec></leaseDuration>
-          <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          <!-- A participant that joins learns of the others only from their periodic
+               announcements: 100 ms bounds how long a node started last stays unknown to
+               uvms-compose, the recorder and the tests (1 s lost whole short runs). -->
+          <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
         </discovery_config>
         <initialPeersList>
           <locator>
