@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <thread>
 
 #include "config/loader.hpp"
 #include "config/metrics.hpp"
@@ -69,6 +70,26 @@ int run_node(int argc, char** argv, const NodeDescription& d,
   nlohmann::json metrics = nlohmann::json::object();
   int rc = 0;
   std::string error;
+  bool written = false;
+  // The run's figures go to --metrics before the DDS entities are torn down.
+  auto write_metrics = [&] {
+    written = true;
+    if (!error.empty()) {
+      std::fprintf(stderr, "%s: %s\n", prog.c_str(), error.c_str());
+      metrics["error"] = error;
+    }
+    metrics["node"] = args.name;
+    metrics["exit_code"] = rc;
+    metrics["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (args.metrics) {
+      try {
+        config::write_json_atomically(*args.metrics, metrics);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s: %s\n", prog.c_str(), e.what());
+        if (rc == 0) rc = 1;
+      }
+    }
+  };
   try {
     std::unique_ptr<NodeRuntime> rt;
     try {
@@ -93,25 +114,22 @@ int run_node(int argc, char** argv, const NodeDescription& d,
     }
     metrics = rt->metrics();
     metrics["stopped_by_signal"] = signals.requested();
+    write_metrics();
+    // Tearing down a participant whose matched peer was SIGKILLed (its lease not yet expired)
+    // has been seen to block for ever in Fast DDS 2.9 (the fault tests, about 1 run in 30).
+    // Everything is delivered and written by now: exit with the run's code if it blocks.
+    std::thread([code = rc, name = prog] {
+      std::this_thread::sleep_for(std::chrono::seconds(2));
+      std::fprintf(stderr, "%s: DDS teardown did not finish within 2 s; exiting without it\n",
+                   name.c_str());
+      std::fflush(stderr);
+      std::_Exit(code);
+    }).detach();
   } catch (const std::exception& e) {  // participant/health creation
     error = e.what();
     rc = 1;
   }
-  if (!error.empty()) {
-    std::fprintf(stderr, "%s: %s\n", prog.c_str(), error.c_str());
-    metrics["error"] = error;
-  }
-  metrics["node"] = args.name;
-  metrics["exit_code"] = rc;
-  metrics["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (args.metrics) {
-    try {
-      config::write_json_atomically(*args.metrics, metrics);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "%s: %s\n", prog.c_str(), e.what());
-      if (rc == 0) rc = 1;
-    }
-  }
+  if (!written) write_metrics();
   return rc;
 }
 
