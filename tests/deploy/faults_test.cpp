@@ -485,7 +485,8 @@ TEST(Faults, OptimizerKilledTheControllerKeepsItsGainsAndUsesTheRestartedOne) {
   EXPECT_GT(last, at_kill) << "the restarted optimiser's gains were not used";
   std::cout << "[ figures  ] optimizer killed at state " << o.kill_seq << ": gains seq at kill "
             << at_kill << ", last " << last << ", late periods "
-            << count(field(c, "controller"), "gains_late_periods") << ", controller degraded_steps " << degraded << ", gains_updates "
+            << count(field(c, "controller"), "gains_late_periods")
+            << ", controller degraded_steps " << degraded << ", gains_updates "
             << count(o.summary, "gains_updates") << ", wall_s " << num(o.summary, "wall_s")
             << "\n";
 }
