@@ -34,11 +34,13 @@ void Validate(SectionChecker& c, const Scenario& s) {
 
 std::filesystem::path installed_data_dir() { return UVMS_INSTALLED_DATA_DIR; }
 
+bool is_recorder(const ProcessConfig& process) {
+  return std::filesystem::path(process.command).filename() == "uvms-recorder";
+}
+
 std::size_t recorders_in_graph(const Scenario& scenario) {
-  return static_cast<std::size_t>(std::count_if(
-      scenario.processes.begin(), scenario.processes.end(), [](const ProcessConfig& p) {
-        return std::filesystem::path(p.command).filename() == "uvms-recorder";
-      }));
+  return static_cast<std::size_t>(
+      std::count_if(scenario.processes.begin(), scenario.processes.end(), is_recorder));
 }
 
 std::filesystem::path resolve_data_path(const Scenario& scenario, const std::string& relative) {

@@ -196,5 +196,7 @@ std::filesystem::path installed_data_dir();
 /// How many processes of the graph run `uvms-recorder` (by command file name). Writers wait for
 /// the recorder's readers at start-up, so a recording holds every stream from its first sample.
 std::size_t recorders_in_graph(const Scenario& scenario);
+/// True if the process runs `uvms-recorder` (by command file name).
+bool is_recorder(const ProcessConfig& process);
 
 }  // namespace uvms::config

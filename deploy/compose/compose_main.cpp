@@ -50,13 +50,6 @@ struct UpOptions {
   bool quiet = false;
 };
 
-std::string timestamp() {
-  const std::time_t now = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&now));
-  return buf;
-}
-
 const char* state_name(uvms::NodeState s) {
   switch (s) {
     case uvms::NODE_STARTING: return "starting";
@@ -181,11 +174,8 @@ class Run {
     if (outcome.empty()) outcome = watch();
     clear_progress();
     // Recorders last: they hear every sample the other nodes write until they exit.
-    const auto is_recorder = [](const Child& c) {
-      return fs::path(c.config.command).filename() == "uvms-recorder";
-    };
     uvms::compose::stop_all(children_, [&](const std::string& m) { say(m); },
-                            [&](const Child& c) { return !is_recorder(c); });
+                            [](const Child& c) { return !uc::is_recorder(c.config); });
     uvms::compose::stop_all(children_, [&](const std::string& m) { say(m); });
     poll_health();
     render_plots();
@@ -223,7 +213,7 @@ class Run {
   void prepare_folder() {
     out_ = o_.out.empty() ? fs::path("runs") / ((s_.name.empty() ? s_.source_file.stem().string()
                                                                  : s_.name) +
-                                                "-" + timestamp())
+                                                "-" + uvms::compose::local_time("%Y%m%d-%H%M%S"))
                           : fs::path(o_.out);
     out_ = fs::absolute(out_);
     fs::create_directories(out_ / "logs");

@@ -27,13 +27,6 @@ namespace uvms::compose {
 
 namespace {
 
-std::string timestamp(const char* format) {
-  const std::time_t now = std::time(nullptr);
-  char buf[40];
-  std::strftime(buf, sizeof buf, format, std::localtime(&now));
-  return buf;
-}
-
 std::string cpu_model() {
   std::ifstream in("/proc/cpuinfo");
   std::string line;
@@ -145,7 +138,7 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
   if (!problems.empty()) return 2;
 
   const fs::path out =
-      fs::absolute(o.out.empty() ? fs::path("runs") / (st.name + "-" + timestamp("%Y%m%d-%H%M%S"))
+      fs::absolute(o.out.empty() ? fs::path("runs") / (st.name + "-" + local_time("%Y%m%d-%H%M%S"))
                                  : fs::path(o.out));
   fs::create_directories(out / "logs");
   const auto t0 = std::chrono::steady_clock::now();
@@ -155,7 +148,7 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
          {"command", command_line(o)}, {"scenario_arg", st.scenario},
          {"scenario", scenario},       {"sets", st.set},
          {"cli_sets", o.sets},         {"detail_member", st.detail_member},
-         {"machine", machine()},       {"started", timestamp("%Y-%m-%d %H:%M:%S %Z")},
+         {"machine", machine()},       {"started", local_time("%Y-%m-%d %H:%M:%S %Z")},
          {"members", Json::array()}};
   Json seed_list = Json::array();
   for (int k = 0; k < seeds; ++k)
@@ -244,7 +237,7 @@ int run_study(const StudyOptions& o, const RunScenario& run_scenario,
           {{"seed", st.seed_start}, {"dir", dir.string()}, {"rc", rc}});
     }
   }
-  j["finished"] = timestamp("%Y-%m-%d %H:%M:%S %Z");
+  j["finished"] = local_time("%Y-%m-%d %H:%M:%S %Z");
   save(interrupted ? "interrupted" : "done");
 
   // The report covers whatever completed (also after Ctrl-C).

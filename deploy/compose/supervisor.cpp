@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <stdexcept>
 #include <thread>
 
@@ -21,7 +22,42 @@ namespace {
 bool executable(const std::filesystem::path& p) {
   return std::filesystem::is_regular_file(p) && ::access(p.c_str(), X_OK) == 0;
 }
+
+int open_log(const std::filesystem::path& log) {
+  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open log '" + log.string() + "': " + std::strerror(errno));
+  return fd;
+}
+
+// In a forked child, before exec (async-signal-safe calls only): its own process group, dies
+// with uvms-compose (parent-death signal; gone already if the parent changed).
+void detach_child(pid_t parent) {
+  ::setpgid(0, 0);
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (::getppid() != parent) ::_exit(127);
+}
+
+// In a forked child, just before exec: stdout/stderr to log_fd (kept if < 0), stdin from
+// /dev/null, no blocked signals (uvms-compose blocks SIGINT/SIGTERM in all its threads).
+void child_io_and_signals(int log_fd) {
+  if (log_fd >= 0) {
+    ::dup2(log_fd, 1);
+    ::dup2(log_fd, 2);
+  }
+  const int null_fd = ::open("/dev/null", O_RDONLY);
+  if (null_fd >= 0) ::dup2(null_fd, 0);
+  sigset_t none;
+  sigemptyset(&none);
+  ::sigprocmask(SIG_SETMASK, &none, nullptr);
+}
 }  // namespace
+
+std::string local_time(const char* format) {
+  const std::time_t now = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof buf, format, std::localtime(&now));
+  return buf;
+}
 
 std::optional<std::filesystem::path> find_executable(const std::string& command) {
   if (command.find('/') != std::string::npos) {
@@ -62,31 +98,20 @@ void spawn(Child& c, const std::vector<std::string>& extra_env) {
   for (int cpu : c.config.cpus) CPU_SET(cpu, &cpus);
   const pid_t parent = getpid();
 
-  const int log_fd = ::open(c.log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (log_fd < 0) {
-    throw std::runtime_error("cannot open log '" + c.log.string() + "': " + std::strerror(errno));
-  }
+  const int log_fd = open_log(c.log);
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(log_fd);
     throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
   }
   if (pid == 0) {  // child: only async-signal-safe calls until exec
-    ::setpgid(0, 0);
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive a killed uvms-compose
-    if (::getppid() != parent) ::_exit(127);
+    detach_child(parent);
     if (!c.config.cpus.empty() && ::sched_setaffinity(0, sizeof cpus, &cpus) != 0) {
       const char msg[] = "uvms-compose: cannot set CPU affinity\n";
       (void)!::write(log_fd, msg, sizeof msg - 1);
       ::_exit(126);
     }
-    ::dup2(log_fd, 1);
-    ::dup2(log_fd, 2);
-    const int null_fd = ::open("/dev/null", O_RDONLY);
-    if (null_fd >= 0) ::dup2(null_fd, 0);
-    sigset_t none;
-    sigemptyset(&none);
-    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    child_io_and_signals(log_fd);
     ::execve(argv[0], argv.data(), env.data());
     const char msg[] = "uvms-compose: exec failed\n";
     (void)!::write(log_fd, msg, sizeof msg - 1);
@@ -164,30 +189,16 @@ int run_tool(const std::vector<std::string>& args, const std::filesystem::path& 
   std::vector<char*> argv;
   for (auto& a : store) argv.push_back(a.data());
   argv.push_back(nullptr);
-  int log_fd = -1;
-  if (!log.empty()) {
-    log_fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-    if (log_fd < 0) {
-      throw std::runtime_error("cannot open log '" + log.string() + "': " + std::strerror(errno));
-    }
-  }
+  const int log_fd = log.empty() ? -1 : open_log(log);
+  const pid_t parent = getpid();
   const pid_t pid = ::fork();
   if (pid < 0) {
     if (log_fd >= 0) ::close(log_fd);
     throw std::runtime_error("fork failed: " + std::string(std::strerror(errno)));
   }
   if (pid == 0) {  // child: only async-signal-safe calls until exec
-    ::setpgid(0, 0);
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (log_fd >= 0) {
-      ::dup2(log_fd, 1);
-      ::dup2(log_fd, 2);
-    }
-    const int null_fd = ::open("/dev/null", O_RDONLY);
-    if (null_fd >= 0) ::dup2(null_fd, 0);
-    sigset_t none;
-    sigemptyset(&none);
-    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    detach_child(parent);
+    child_io_and_signals(log_fd);
     ::execvp(argv[0], argv.data());
     const char msg[] = "uvms-compose: exec failed\n";
     (void)!::write(2, msg, sizeof msg - 1);

@@ -30,6 +30,9 @@ struct Child {
   std::chrono::steady_clock::time_point started{};
 };
 
+/// The local time in strftime `format` (run folder names: "%Y%m%d-%H%M%S").
+std::string local_time(const char* format);
+
 /// Finds `command`: a path with '/' as is; otherwise next to uvms-compose, then on PATH.
 /// Returns nullopt if not found or not executable.
 std::optional<std::filesystem::path> find_executable(const std::string& command);
