@@ -121,6 +121,7 @@ class ControllerNode {
     commands_.wait_for_acknowledgments(1s);
     references_.wait_for_acknowledgments(1s);
     write_metrics();
+    rt_.results_ready(0);  // before the endpoints are deleted
     return 0;
   }
 

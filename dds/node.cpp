@@ -1,8 +1,10 @@
 #include "dds/node.hpp"
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <thread>
 
 #include "config/loader.hpp"
@@ -46,6 +48,12 @@ void NodeRuntime::request_stop() {
   participant_->shutdown();
 }
 
+void NodeRuntime::results_ready(int rc) {
+  if (results_done_) return;
+  results_done_ = true;
+  if (on_results_) on_results_(rc);
+}
+
 bool NodeRuntime::wait_for_stop(std::chrono::nanoseconds timeout) {
   std::unique_lock lk(stop_m_);
   stop_cv_.wait_for(lk, timeout, [&] { return stop_.load(); });
@@ -80,7 +88,8 @@ int run_node(int argc, char** argv, const NodeDescription& d,
     }
     metrics["node"] = args.name;
     metrics["exit_code"] = rc;
-    metrics["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    metrics["wall_s"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (args.metrics) {
       try {
         config::write_json_atomically(*args.metrics, metrics);
@@ -99,6 +108,23 @@ int run_node(int argc, char** argv, const NodeDescription& d,
       return 2;
     }
     ShutdownSignals signals([&](int) { rt->request_stop(); });
+    const auto exit_code = std::make_shared<std::atomic<int>>(0);  // outlives this frame
+    // The teardown watchdog: everything is delivered and written by now; exit with the run's
+    // code if the DDS teardown blocks (see NodeRuntime::results_ready).
+    rt->on_results_ = [&](int code) {
+      rc = code;
+      metrics = rt->metrics();
+      metrics["stopped_by_signal"] = signals.requested();
+      write_metrics();
+      exit_code->store(rc);
+      std::thread([exit_code, name = prog] {
+        std::this_thread::sleep_for(std::chrono::seconds(2));
+        std::fprintf(stderr, "%s: DDS teardown did not finish within 2 s; exiting without it\n",
+                     name.c_str());
+        std::fflush(stderr);
+        std::_Exit(exit_code->load());
+      }).detach();
+    };
     // Started by uvms-compose (it sets UVMS_RUN_DIR): let compose's health reader match first,
     // so it hears this node's states even if the run moves on at once (the last node started).
     if (std::getenv("UVMS_RUN_DIR") != nullptr) {
@@ -106,25 +132,20 @@ int run_node(int argc, char** argv, const NodeDescription& d,
           1, std::chrono::duration_cast<std::chrono::nanoseconds>(
                  std::chrono::duration<double>(rt->scenario().dds.discovery_timeout_s)));
     }
+    int body_rc = 0;
     try {
-      rc = body(*rt);
+      body_rc = body(*rt);
     } catch (const std::exception& e) {
       error = e.what();
-      rc = 1;
+      body_rc = 1;
     }
-    metrics = rt->metrics();
-    metrics["stopped_by_signal"] = signals.requested();
-    write_metrics();
-    // Tearing down a participant whose matched peer was SIGKILLed (its lease not yet expired)
-    // has been seen to block for ever in Fast DDS 2.9 (the fault tests, about 1 run in 30).
-    // Everything is delivered and written by now: exit with the run's code if it blocks.
-    std::thread([code = rc, name = prog] {
-      std::this_thread::sleep_for(std::chrono::seconds(2));
-      std::fprintf(stderr, "%s: DDS teardown did not finish within 2 s; exiting without it\n",
-                   name.c_str());
-      std::fflush(stderr);
-      std::_Exit(code);
-    }).detach();
+    if (!error.empty() && rt->results_done_) {
+      rc = body_rc;
+      exit_code->store(rc);
+      write_metrics();  // the error after results_ready: say so in the file too
+    }
+    rt->results_ready(body_rc);
+    rc = body_rc;
   } catch (const std::exception& e) {  // participant/health creation
     error = e.what();
     rc = 1;

@@ -55,7 +55,21 @@ class NodeRuntime {
   /// Sleeps until request_stop() or timeout (wall clock); returns stop_requested().
   bool wait_for_stop(std::chrono::nanoseconds timeout);
 
+  /// The run is over: metrics() holds its figures and the node's files are closed. Writes
+  /// --metrics now, before the node's DDS endpoints are deleted, and bounds the rest of the
+  /// exit (endpoint and participant teardown) to 2 s: if Fast DDS blocks there, the process
+  /// exits with `rc` (stderr says so). Seen after a peer was SIGKILLed: deleting a writer
+  /// whose dead reader never acknowledged races the writer's periodic heartbeat, which then
+  /// spins for ever holding the writer's mutex (Fast DDS 2.9.1; 4 of 63 kill-a-node runs).
+  /// Call once at the end of the body, before its endpoints go out of scope; run_node calls
+  /// it after the body otherwise. Later calls do nothing.
+  void results_ready(int rc);
+
  private:
+  friend int run_node(int, char**, const NodeDescription&, const std::function<int(NodeRuntime&)>&);
+  std::function<void(int)> on_results_;
+  bool results_done_ = false;
+
   config::NodeArgs args_;
   config::Scenario scenario_;
   int domain_ = 0;

@@ -168,6 +168,7 @@ int run(ud::NodeRuntime& rt) {
     m["observer"]["bandwidth_feasible"] = l.feasible;
   }
   estimates.wait_for_acknowledgments(1s);
+  rt.results_ready(0);  // before the endpoints are deleted
   return 0;
 }
 

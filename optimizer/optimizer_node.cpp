@@ -120,6 +120,7 @@ class OptimizerNode {
     }
     gains_out_->wait_for_acknowledgments(1s);
     write_metrics();
+    rt_.results_ready(0);  // before the endpoints are deleted
     return 0;
   }
 

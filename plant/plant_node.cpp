@@ -123,7 +123,15 @@ class PlantNode {
         period_(std::chrono::nanoseconds(plant.options().dt_ns)),
         lockstep_(s_.clock == uc::Clock::kLockstep) {}
 
+  // Runs the loop; the figures are written (results_ready) before the endpoints are deleted.
   int run() {
+    const int rc = loop();
+    rt_.results_ready(rc);
+    return rc;
+  }
+
+ private:
+  int loop() {
     const bool lockstep = lockstep_;
     rt_.health().set_progress(0, 0);
     rt_.health().set_state(uvms::NODE_RUNNING, lockstep ? "lockstep: waiting for the controller"
@@ -144,7 +152,6 @@ class PlantNode {
     return finish(lockstep);
   }
 
- private:
   void wait_for_peers() {
     const auto deadline = Clock::now() + seconds(s_.dds.discovery_timeout_s);
     auto left = [&] { return std::max(Clock::duration::zero(), deadline - Clock::now()); };

@@ -108,6 +108,31 @@ TEST(Compose, RequiredChildFailureStopsTheRunAndFails) {
   EXPECT_EQ(j["processes"]["a"]["exit_code"], 0);  // stopped by compose, cleanly
 }
 
+// The node shell's teardown bound (dds/node.hpp, results_ready): a node whose DDS teardown
+// never ends (Fast DDS 2.9 after a peer was SIGKILLed) still leaves its metrics and exits with
+// its run's code; a node whose teardown ends exits at once and says nothing about it.
+TEST(NodeShell, ABlockedTeardownStillWritesTheMetricsAndExitsWithTheRunsCode) {
+  ut::DomainLease lease;
+  const auto dir = ut::fresh_dir("node-teardown");
+  const auto file = write_scenario(dir, lease.domain(), process("a", ""));
+  for (const bool hang : {true, false}) {
+    const fs::path metrics = dir / (hang ? "hang.json" : "clean.json");
+    const fs::path log = dir / (hang ? "hang.log" : "clean.log");
+    std::vector<std::string> argv{node(),       "--scenario", file.string(), "--metrics",
+                                  metrics.string(), "--exit-after", "0.3", "--exit-code", "3"};
+    if (hang) argv.push_back("--hang-after-results");
+    ut::ChildProcess n(argv, log);
+    const auto status = n.wait(30s);
+    ASSERT_TRUE(status.has_value()) << "the node did not exit; hang " << hang;
+    EXPECT_EQ(exit_code(status), 3) << ut::read_file(log);
+    const auto m = nlohmann::json::parse(ut::read_file(metrics));
+    EXPECT_EQ(m.value("exit_code", -1), 3);
+    EXPECT_TRUE(m["summary"].contains("test_samples_published"));
+    EXPECT_EQ(ut::read_file(log).find("DDS teardown did not finish") != std::string::npos, hang)
+        << ut::read_file(log);
+  }
+}
+
 TEST(Compose, ChildThatIgnoresSigintIsKilledAfterItsGracePeriod) {
   ut::DomainLease lease;
   const auto dir = ut::fresh_dir("compose-kill");

@@ -20,6 +20,7 @@ struct TestOptions {
   std::string crash_once_file;
   bool ignore_stop = false;
   double ready_delay_s = 0;
+  bool hang_after_results = false;
 };
 }  // namespace
 
@@ -39,6 +40,8 @@ int main(int argc, char** argv) {
                             "crash only if FILE does not exist yet (then create it)");
              app.add_flag("--ignore-stop", t.ignore_stop, "ignore SIGINT/SIGTERM");
              app.add_option("--ready-delay", t.ready_delay_s, "stay STARTING for S seconds");
+             app.add_flag("--hang-after-results", t.hang_after_results,
+                          "after results_ready, block for ever (a teardown that never ends)");
            }},
       [&](ud::NodeRuntime& rt) {
         const auto t0 = std::chrono::steady_clock::now();
@@ -77,6 +80,11 @@ int main(int argc, char** argv) {
           std::this_thread::sleep_until(next);
         }
         rt.metrics()["summary"]["test_samples_published"] = seq;
-        return rt.stop_requested() ? 0 : t.exit_code;
+        const int rc = rt.stop_requested() ? 0 : t.exit_code;
+        if (t.hang_after_results) {
+          rt.results_ready(rc);
+          for (;;) std::this_thread::sleep_for(1s);  // as a Fast DDS writer deletion that spins
+        }
+        return rc;
       });
 }
