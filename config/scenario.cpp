@@ -38,9 +38,15 @@ bool is_recorder(const ProcessConfig& process) {
   return std::filesystem::path(process.command).filename() == "uvms-recorder";
 }
 
+std::size_t processes_in_graph(const Scenario& scenario, std::string_view command) {
+  return static_cast<std::size_t>(std::count_if(
+      scenario.processes.begin(), scenario.processes.end(), [&](const ProcessConfig& p) {
+        return std::filesystem::path(p.command).filename() == command;
+      }));
+}
+
 std::size_t recorders_in_graph(const Scenario& scenario) {
-  return static_cast<std::size_t>(
-      std::count_if(scenario.processes.begin(), scenario.processes.end(), is_recorder));
+  return processes_in_graph(scenario, "uvms-recorder");
 }
 
 std::filesystem::path resolve_data_path(const Scenario& scenario, const std::string& relative) {

@@ -193,6 +193,8 @@ std::filesystem::path resolve_data_path(const Scenario& scenario, const std::str
 /// The installed data folder, e.g. /usr/local/share/uvms.
 std::filesystem::path installed_data_dir();
 
+/// How many processes of the graph run `command` (by file name, e.g. "uvms-controller").
+std::size_t processes_in_graph(const Scenario& scenario, std::string_view command);
 /// How many processes of the graph run `uvms-recorder` (by command file name). Writers wait for
 /// the recorder's readers at start-up, so a recording holds every stream from its first sample.
 std::size_t recorders_in_graph(const Scenario& scenario);

@@ -4,7 +4,9 @@
 //   writes uvms/command (state_seq = the state it answers), uvms/reference, uvms/health
 //
 // lockstep: answers every state k in order, with estimate k-1 (the observer runs in parallel,
-//   one sample behind); it waits for that estimate up to dds.liveness_timeout_s (wall clock),
+//   one sample behind), on the DDS receive thread when that estimate (and any gains due) are
+//   already here, else from the main thread; it waits for that estimate up to half of
+//   dds.liveness_timeout_s (wall clock),
 //   then runs degraded with tau_c = 0 (counted; the run is no longer deterministic) and
 //   takes estimates again as soon as they come back.
 // realtime: a fixed-rate loop (absolute deadlines, next += period) on the newest state and
@@ -18,9 +20,13 @@
 //   switched in at its state_seq + D, nobody waits.
 // Both use control::Controller, as the in-process harness does.
 #include <algorithm>
-#include <cmath>
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -111,11 +117,15 @@ class ControllerNode {
     commands_.wait_for_readers(1 + recorders, discovery);
     if (recorders > 0) references_.wait_for_readers(recorders, discovery);
     std::this_thread::sleep_for(200ms);
-    states_.emplace(rt_.participant(), ud::topics::kState, ud::topics::kState.reader_all_profile);
     rt_.health().set_state(uvms::NODE_RUNNING, "waiting for uvms/state");
     if (s_.clock == uvms::config::Clock::kLockstep) {
+      states_.emplace(
+          rt_.participant(), ud::topics::kState,
+          std::function<void(const uvms::State&)>([this](const uvms::State& st) { on_state(st); }),
+          ud::topics::kState.reader_all_profile);
       lockstep();
     } else {
+      states_.emplace(rt_.participant(), ud::topics::kState, ud::topics::kState.reader_all_profile);
       realtime();
     }
     commands_.wait_for_acknowledgments(1s);
@@ -133,13 +143,18 @@ class ControllerNode {
     });
   }
 
-  // Estimate k-1 for state k, waiting on the wall clock; nullptr = none (degraded).
-  const Vec12* estimate_for(std::uint64_t k) {
+  // How long state k may wait for estimate k-1: once lost, not at all (waiting would make the
+  // controller slower than the degraded plant); otherwise half the liveness timeout, so the
+  // answer still beats the plant's.
+  Clock::time_point estimate_deadline() const {
+    return Clock::now() + (estimate_lost_ ? Clock::duration::zero()
+                                          : std::chrono::duration_cast<Clock::duration>(
+                                                seconds(0.5 * s_.dds.liveness_timeout_s)));
+  }
+
+  // Estimate k-1 for state k, waiting until deadline (wall clock); nullptr = none (degraded).
+  const Vec12* estimate_for(std::uint64_t k, Clock::time_point deadline) {
     if (!uses_estimate_ || k == 0) return nullptr;
-    // Once lost, only poll (waiting would make the controller slower than the degraded plant);
-    // the first wait is half the liveness timeout so the answer still beats the plant's.
-    const auto deadline = Clock::now() + (estimate_lost_ ? Clock::duration::zero()
-                                                         : seconds(0.5 * s_.dds.liveness_timeout_s));
     for (;;) {
       drain_estimates();
       if (const Vec12* e = ring_.find(k - 1)) {
@@ -198,8 +213,17 @@ class ControllerNode {
     }
   }
 
-  // With optimiser instances: the gains that switch in at step k (DESIGN.md section 3).
-  void select_gains(std::uint64_t k) {
+  // How long step k may wait for the optimiser's gains: once lost, not at all.
+  Clock::time_point gains_deadline() const {
+    return Clock::now() +
+           (optimizer_lost_
+                ? Clock::duration::zero()
+                : std::chrono::duration_cast<Clock::duration>(seconds(s_.optimizer.timeout_s)));
+  }
+
+  // With optimiser instances: the gains that switch in at step k (DESIGN.md section 3),
+  // waiting for them until deadline in lockstep.
+  void select_gains(std::uint64_t k, Clock::time_point deadline) {
     if (s_.clock == uvms::config::Clock::kRealtime) {
       drain_gains();
       if (const auto g = book_.take_newest()) offer(*g, k + 1);
@@ -207,8 +231,6 @@ class ControllerNode {
     }
     const auto n = schedule_.period_switching_at(k);
     if (!n) return;
-    const auto deadline =
-        Clock::now() + (optimizer_lost_ ? Clock::duration::zero() : seconds(s_.optimizer.timeout_s));
     for (;;) {
       drain_gains();
       if (book_.complete(*n)) break;
@@ -223,25 +245,25 @@ class ControllerNode {
       if (!optimizer_lost_) {
         optimizer_lost_ = true;
         lost_period_ = *n;
-        rt_.health().set_state(uvms::NODE_DEGRADED,
-                               "no optimiser gains for period " + std::to_string(*n) +
-                                   ": keeping the gains in use");
+        rt_.health().set_state(
+            uvms::NODE_DEGRADED,
+            "no optimiser gains for period " + std::to_string(*n) + ": keeping the gains in use");
       }
     }
     if (const auto g = book_.select_period(*n)) offer(*g, k);
     book_.forget_before(*n + 1);
   }
 
-  void answer(const uvms::State& st, const Vec12* estimate) {
+  void answer(const uvms::State& st, const Vec12* estimate,
+              Clock::time_point gains_by = Clock::time_point::min()) {
     if (!controller_) controller_.emplace(nominal_, s_, vec12(st.q()), dt_);
     if (instances_ > 0) {
-      select_gains(st.seq());
+      select_gains(st.seq(), gains_by);
     } else {
       take_gains(st.seq());
     }
     const uvms::model::Vec3 ee(st.ee_pose()[0], st.ee_pose()[1], st.ee_pose()[2]);
-    const auto& out =
-        controller_->step(st.seq(), vec12(st.q()), vec12(st.dq()), estimate, ee);
+    const auto& out = controller_->step(st.seq(), vec12(st.q()), vec12(st.dq()), estimate, ee);
     const auto& r = controller_->reference();
     ref_.seq(st.seq());
     ref_.state_seq(st.seq());
@@ -254,7 +276,6 @@ class ControllerNode {
       cmd_.tau()[i] = out.tau_body(j);
     }
     for (std::size_t i = 0; i < 3; ++i) ref_.ee_d()[i] = r.ee_d(static_cast<int>(i));
-    references_.write(ref_);
     std::uint32_t flags = 0;
     if (out.saturated) flags |= uvms::kCommandSaturated;
     if (uses_estimate_ && estimate == nullptr && st.seq() > 0) {
@@ -267,20 +288,89 @@ class ControllerNode {
     cmd_.gains_seq(controller_->law().gains().seq);
     cmd_.gains_instance(controller_->law().gains().instance);
     commands_.write(cmd_);
+    references_.write(ref_);  // after the command: the plant waits for that one
     rt_.health().set_progress(st.t_ns(), st.seq());
   }
 
-  void lockstep() {
-    uvms::State st;
-    while (!rt_.stop_requested()) {
-      const auto w = states_->wait(seconds(s_.dds.liveness_timeout_s));
-      if (w == ud::WaitResult::kShutdown) break;
-      if (w == ud::WaitResult::kTimeout) continue;  // the plant is slow or gone: keep waiting
-      while (!rt_.stop_requested() && states_->take_next(st)) {
-        if (st.vehicle() != s_.vehicle || st.seq() >= last_step_) continue;
-        answer(st, estimate_for(st.seq()));
+  // Lockstep, fast path: state k is answered on the DDS receive thread as it arrives when
+  // its inputs are already here (estimate k-1, the gains switching at k), which saves the
+  // controller a thread hand-off per step (bench/README.md). Otherwise it is queued and the
+  // main thread waits for them (deadlines as in realtime-free lockstep: estimate_deadline,
+  // gains_deadline), never holding mu_ while it waits, so the receive thread keeps taking
+  // the estimates and gains it waits for. Lock order: a reader's Fast DDS lock (the callback
+  // runs under it), then mu_, then the writers'; the main thread takes mu_ and the writers
+  // only, never the state reader. Both paths answer in state order.
+  void on_state(const uvms::State& st) {
+    std::lock_guard lk(mu_);
+    if (closed_ || rt_.stop_requested()) return;
+    if (st.vehicle() != s_.vehicle || st.seq() >= last_step_) return;
+    if (queue_.empty() && inputs_ready(st.seq())) {
+      answer(st, estimate_for(st.seq(), Clock::now()), Clock::now());
+      return;
+    }
+    queue_.push_back(st);
+    queue_cv_.notify_one();
+  }
+
+  // True if answering state k would not wait (under mu_): estimate k-1 and the gains
+  // switching at k are here, or the node has stopped waiting for them (lost).
+  bool inputs_ready(std::uint64_t k) {
+    if (uses_estimate_ && k > 0 && !estimate_lost_) {
+      drain_estimates();
+      if (ring_.find(k - 1) == nullptr) return false;
+    }
+    if (instances_ > 0 && !optimizer_lost_) {
+      if (const auto n = schedule_.period_switching_at(k)) {
+        drain_gains();
+        if (!book_.complete(*n)) return false;
       }
     }
+    return true;
+  }
+
+  void lockstep() {
+    std::unique_lock lk(mu_);
+    while (!rt_.stop_requested()) {
+      queue_cv_.wait_for(lk, 100ms, [&] { return !queue_.empty() || rt_.stop_requested(); });
+      if (queue_.empty()) continue;
+      const uvms::State st = queue_.front();
+      const std::uint64_t k = st.seq();
+      // Wait for estimate k-1, then for the gains, as the plain loop did; unlocked.
+      const auto est_by = estimate_deadline();
+      while (uses_estimate_ && k > 0 && !estimate_lost_ && !rt_.stop_requested()) {
+        drain_estimates();
+        if (ring_.find(k - 1) != nullptr) break;
+        const auto now = Clock::now();
+        if (now >= est_by) break;
+        lk.unlock();
+        estimates_->wait(std::min<Clock::duration>(est_by - now, 100ms));
+        lk.lock();
+      }
+      const Vec12* e = estimate_for(k, Clock::now());
+      // e points into ring_, which only this lock's holder writes: copy before unlocking.
+      const std::optional<Vec12> estimate = e ? std::optional<Vec12>(*e) : std::nullopt;
+      const auto gains_by = gains_deadline();
+      while (instances_ > 0 && !optimizer_lost_ && !rt_.stop_requested()) {
+        const auto n = schedule_.period_switching_at(k);
+        if (!n) break;
+        drain_gains();
+        if (book_.complete(*n)) break;
+        const auto now = Clock::now();
+        if (now >= gains_by) break;
+        lk.unlock();
+        gains_.wait(std::min<Clock::duration>(gains_by - now, 100ms));
+        lk.lock();
+      }
+      answer(st, estimate ? &*estimate : nullptr, Clock::now());
+      queue_.pop_front();
+      // States queued meanwhile: answer those whose inputs are here at once.
+      while (!queue_.empty() && inputs_ready(queue_.front().seq())) {
+        const uvms::State next = queue_.front();
+        answer(next, estimate_for(next.seq(), Clock::now()), Clock::now());
+        queue_.pop_front();
+      }
+    }
+    closed_ = true;
   }
 
   void realtime() {
@@ -301,7 +391,8 @@ class ControllerNode {
         drain_estimates();
         const Vec12* e = uses_estimate_ ? ring_.newest() : nullptr;
         // An estimate older than the liveness timeout is a dead observer's: tau_c = 0.
-        const auto max_age = static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_));
+        const auto max_age =
+            static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_));
         if (e != nullptr && ring_.newest_seq() + max_age < newest.seq()) e = nullptr;
         if (uses_estimate_ && newest.seq() > 0) {
           if (e == nullptr) {
@@ -309,7 +400,8 @@ class ControllerNode {
             rt_.health().stale_inputs = degraded_steps_;
             if (!estimate_lost_) {
               estimate_lost_ = true;
-              rt_.health().set_state(uvms::NODE_DEGRADED, "no uvms/estimate: running with tau_c = 0");
+              rt_.health().set_state(uvms::NODE_DEGRADED,
+                                     "no uvms/estimate: running with tau_c = 0");
             }
           } else if (estimate_lost_) {
             estimate_lost_ = false;
@@ -384,7 +476,6 @@ class ControllerNode {
   std::uint64_t lost_period_ = 0, gains_late_ = 0;
   std::optional<ud::Reader<uvms::Estimate>> estimates_;
   ud::Reader<uvms::Gains> gains_;
-  std::optional<ud::Reader<uvms::State>> states_;  // created once the other peers matched
   ud::Writer<uvms::Command> commands_;
   ud::Writer<uvms::Reference> references_;
   std::optional<uvms::control::Controller> controller_;
@@ -393,6 +484,13 @@ class ControllerNode {
   uvms::Reference ref_;
   bool estimate_lost_ = false;
   std::uint64_t degraded_steps_ = 0, deadline_misses_ = 0;
+  // Lockstep: the receive thread's answers and the main thread's queue (on_state).
+  std::mutex mu_;
+  std::condition_variable queue_cv_;
+  std::deque<uvms::State> queue_;
+  bool closed_ = false;
+  // Last: deleted first, so its callback never sees the members above gone.
+  std::optional<ud::Reader<uvms::State>> states_;  // created once the other peers matched
 };
 
 }  // namespace

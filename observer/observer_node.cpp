@@ -14,8 +14,10 @@
 // reception of those very gains.)
 #include <chrono>
 #include <optional>
+#include <thread>
 
 #include "controller/gains_selection.hpp"
+#include "controller/laws.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/gains_message.hpp"
@@ -39,9 +41,29 @@ int run(ud::NodeRuntime& rt) {
   const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
   const double dt = static_cast<double>(uvms::plant::plant_options(s.plant).dt_ns) * 1e-9;
 
+  ud::Writer<uvms::Estimate> estimates(rt.participant(), ud::topics::kEstimate);
+  // The plant sends each state to its readers in the order they matched. The controller needs
+  // state k at once; estimate k is only used for state k+1. So let the controller's state
+  // reader match first: it subscribes 200 ms after it matched our estimate writer
+  // (controller_node.cpp), we 400 ms after its estimate reader matched ours. Measured: about
+  // 20 us less per lockstep step (bench/README.md); the wrong order only costs that again.
+  // (Lockstep only: in realtime the plant does not wait, and a late first estimate would
+  // cost the controller its first steps' estimates.)
+  const std::size_t controllers = s.clock == uvms::config::Clock::kLockstep &&
+                                          uvms::control::law_traits(s.controller.law).uses_estimate
+                                      ? uvms::config::processes_in_graph(s, "uvms-controller")
+                                      : 0;
+  if (controllers > 0) {
+    rt.health().set_state(uvms::NODE_RUNNING, "waiting for the controller");
+    const std::size_t readers = controllers + uvms::config::processes_in_graph(s, "uvms-plant") +
+                                uvms::config::recorders_in_graph(s);
+    if (estimates.wait_for_readers(readers, seconds(s.dds.discovery_timeout_s)) ==
+        ud::WaitResult::kReady) {
+      std::this_thread::sleep_for(400ms);
+    }
+  }
   ud::Reader<uvms::State> states(rt.participant(), ud::topics::kState,
                                  ud::topics::kState.reader_all_profile);
-  ud::Writer<uvms::Estimate> estimates(rt.participant(), ud::topics::kEstimate);
   ud::Reader<uvms::Gains> gains(rt.participant(), ud::topics::kGains,
                                 ud::topics::kGains.reader_all_profile);
   const uvms::control::GainsSchedule schedule = uvms::control::gains_schedule(s);
@@ -66,8 +88,9 @@ int run(ud::NodeRuntime& rt) {
     }
     const auto n = schedule.period_switching_at(k);
     if (!n) return std::nullopt;
-    const auto deadline = std::chrono::steady_clock::now() +
-                          (optimizer_lost ? std::chrono::nanoseconds(0) : seconds(s.optimizer.timeout_s));
+    const auto deadline =
+        std::chrono::steady_clock::now() +
+        (optimizer_lost ? std::chrono::nanoseconds(0) : seconds(s.optimizer.timeout_s));
     for (;;) {
       drain_gains();
       if (book.complete(*n)) break;

@@ -4,7 +4,7 @@
 // Start: health RUNNING, then wait (dds.discovery_timeout_s) for a uvms/command writer and
 // plant.start_state_readers uvms/state readers, then state 0.
 // lockstep: state k, then wait for the command with state_seq == k (older ones are dropped),
-//   apply, truth k, step. No command within dds.liveness_timeout_s (wall clock; state 0 also
+//   apply, step, state k+1, then truth k (off the controller's path). No command within dds.liveness_timeout_s (wall clock; state 0 also
 //   gets dds.discovery_timeout_s): degraded, the safe command for that step, and from then on
 //   a wait of one period per step until commands resume. Acknowledgements every 500 steps.
 // realtime: state k is published at t_k; commands are taken as they arrive until the absolute
@@ -190,9 +190,14 @@ class PlantNode {
   }
 
   void publish_truth() {
+    take_truth();
+    truth_w_.write(truth_msg_);
+  }
+
+  // Truth k into truth_msg_ (valid after apply, until step() moves the plant to k+1).
+  void take_truth() {
     const up::TruthSample& t = plant_.truth();
     fill_truth(t, vehicle_, truth_msg_);
-    truth_w_.write(truth_msg_);
     errors_.add_truth(t.k, t.tau_lumped);
   }
 
@@ -273,9 +278,13 @@ class PlantNode {
     const auto startup =
         peers_missing_ ? liveness_ : std::max(liveness_, seconds(s_.dds.discovery_timeout_s));
     std::uint32_t flags = 0;
+    bool truth_pending = false;
     rt_.health().set_state(uvms::NODE_RUNNING, "lockstep");
     while (!rt_.stop_requested()) {
       publish_state(flags);
+      // Truth k after state k+1: the controller is already answering while it goes out.
+      if (truth_pending) truth_w_.write(truth_msg_);
+      truth_pending = false;
       if (plant_.t_ns() >= duration_ns_) break;
       const std::uint64_t k = plant_.k();
       const Clock::duration timeout =
@@ -292,9 +301,11 @@ class PlantNode {
         ++degraded_steps_;
         flags = uvms::kStateSafeCommand | uvms::kStateCommandStale;
       }
-      publish_truth();
+      take_truth();
+      truth_pending = true;
       plant_.step();
     }
+    if (truth_pending) truth_w_.write(truth_msg_);  // stopped before state k+1
   }
 
   // --- realtime ---------------------------------------------------------------------------
