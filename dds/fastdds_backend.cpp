@@ -19,10 +19,10 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <algorithm>
-#include <memory>
 #include <atomic>
 #include <condition_variable>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -37,10 +37,11 @@ using eprosima::fastrtps::types::ReturnCode_t;
 namespace uvms::dds {
 namespace detail {
 
-#define UVMS_TYPE_FACTORY(Name)                                                       \
-  template <>                                                                         \
-  TypeFactory type_factory<uvms::Name>() {                                            \
-    return []() -> void* { return static_cast<fdds::TopicDataType*>(new uvms::Name##PubSubType()); }; \
+#define UVMS_TYPE_FACTORY(Name)                                                                    \
+  template <>                                                                                      \
+  TypeFactory type_factory<uvms::Name>() {                                                         \
+    return                                                                                         \
+        []() -> void* { return static_cast<fdds::TopicDataType*>(new uvms::Name##PubSubType()); }; \
   }
 UVMS_MSG_FOR_EACH_TYPE(UVMS_TYPE_FACTORY)
 #undef UVMS_TYPE_FACTORY
@@ -50,7 +51,7 @@ namespace {
 eprosima::fastrtps::Duration_t to_duration(std::chrono::nanoseconds ns) {
   const auto total = std::max<std::int64_t>(0, ns.count());
   return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(total / 1000000000),
-                          static_cast<std::uint32_t>(total % 1000000000));
+                                        static_cast<std::uint32_t>(total % 1000000000));
 }
 
 // Loading the same XML twice makes Fast DDS log duplicate-profile errors: load each once.
@@ -89,7 +90,8 @@ class Waitable {
   // Waits until the generation moves past `seen`, shutdown, or the deadline.
   WaitResult wait_past(std::uint64_t seen, std::chrono::steady_clock::time_point deadline) {
     std::unique_lock lk(m_);
-    const bool woke = cv_.wait_until(lk, deadline, [&] { return generation_ != seen || shutdown_; });
+    const bool woke =
+        cv_.wait_until(lk, deadline, [&] { return generation_ != seen || shutdown_; });
     if (shutdown_) return WaitResult::kShutdown;
     return woke ? WaitResult::kReady : WaitResult::kTimeout;
   }
@@ -187,9 +189,9 @@ class ParticipantImpl {
     }
     qos.name(o.name);
     if (o.track_discovery) tracker_ = std::make_unique<DiscoveryTracker>();
-    participant_ = factory->create_participant(
-        static_cast<fdds::DomainId_t>(o.domain), qos, tracker_.get(),
-        tracker_ ? fdds::StatusMask::none() : fdds::StatusMask::all());
+    participant_ =
+        factory->create_participant(static_cast<fdds::DomainId_t>(o.domain), qos, tracker_.get(),
+                                    tracker_ ? fdds::StatusMask::none() : fdds::StatusMask::all());
     if (participant_ == nullptr) {
       throw DdsError("cannot create a DDS participant on domain " + std::to_string(o.domain) +
                      " with profile '" + o.profile + "'");
@@ -262,7 +264,8 @@ class WriterImpl : public fdds::DataWriterListener {
     if (p.publisher_->get_datawriter_qos_from_profile(prof, qos) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("DDS data_writer profile '" + prof + "' not found");
     }
-    writer_ = p.publisher_->create_datawriter(t, qos, this, fdds::StatusMask::publication_matched());
+    writer_ =
+        p.publisher_->create_datawriter(t, qos, this, fdds::StatusMask::publication_matched());
     if (writer_ == nullptr) {
       throw DdsError("cannot create a DDS writer on '" + std::string(key.topic) +
                      "' with profile '" + prof + "' (inconsistent QoS?)");
@@ -297,24 +300,28 @@ class ReaderImpl : public fdds::DataReaderListener {
       throw DdsError("DDS data_reader profile '" + prof + "' not found");
     }
     const auto mask = fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
-                      << fdds::StatusMask::sample_lost();
-    reader_ = p.subscriber_->create_datareader(t, qos, this, mask);
-    if (reader_ == nullptr) {
+                                                         << fdds::StatusMask::sample_lost();
+    fdds::DataReader* r = p.subscriber_->create_datareader(t, qos, this, mask);
+    if (r == nullptr) {
       throw DdsError("cannot create a DDS reader on '" + std::string(key.topic) +
                      "' with profile '" + prof + "' (inconsistent QoS?)");
     }
+    reader_.store(r);
     p.add(&waitable_);
-    ready_ = true;
-    if (on_data_) dispatch();  // samples that arrived during creation
   }
   ~ReaderImpl() override {
     p_.remove(&waitable_);
-    p_.subscriber_->delete_datareader(reader_);
+    p_.subscriber_->delete_datareader(reader());
   }
 
-  void on_data_available(fdds::DataReader*) override {
-    // The reader pointer is set once create_datareader returned; a sample can arrive before.
-    if (on_data_ && ready_) dispatch();
+  void on_data_available(fdds::DataReader* r) override {
+    // A sample can arrive before create_datareader has returned: take through the listener's
+    // own reader then. (Dispatching the samples of that window from the constructor instead
+    // deadlocked: it took dispatch_m_ and then the reader's lock, this callback runs under the
+    // reader's lock and then takes dispatch_m_.)
+    fdds::DataReader* none = nullptr;
+    reader_.compare_exchange_strong(none, r);
+    if (on_data_) dispatch();
     waitable_.notify();
   }
   void on_subscription_matched(fdds::DataReader*,
@@ -334,8 +341,8 @@ class ReaderImpl : public fdds::DataReaderListener {
   }
   std::function<void(ReaderImpl&)> on_data_;
   std::mutex dispatch_m_;
-  std::atomic<bool> ready_{false};
-  fdds::DataReader* reader_ = nullptr;
+  std::atomic<fdds::DataReader*> reader_{nullptr};
+  fdds::DataReader* reader() const { return reader_.load(); }
   std::atomic<std::size_t> matched_{0};
   std::atomic<std::uint64_t> lost_{0};
   fdds::SampleInfo info_;
@@ -362,7 +369,7 @@ ReaderImpl* make_reader(Participant& p, const TopicKey& key, std::string_view pr
 }
 void destroy(ReaderImpl* r) { delete r; }
 bool take_next(ReaderImpl& r, void* sample) {
-  while (r.reader_->take_next_sample(sample, &r.info_) == ReturnCode_t::RETCODE_OK) {
+  while (r.reader()->take_next_sample(sample, &r.info_) == ReturnCode_t::RETCODE_OK) {
     if (r.info_.valid_data) return true;  // skip dispose/unregister notifications
   }
   return false;
@@ -370,8 +377,8 @@ bool take_next(ReaderImpl& r, void* sample) {
 bool take_next(ReaderImpl& r, void* sample, SampleMeta& meta) {
   if (!take_next(r, sample)) return false;
   const auto& id = r.info_.sample_identity;
-  std::copy(std::begin(id.writer_guid().guidPrefix.value), std::end(id.writer_guid().guidPrefix.value),
-            meta.writer.begin());
+  std::copy(std::begin(id.writer_guid().guidPrefix.value),
+            std::end(id.writer_guid().guidPrefix.value), meta.writer.begin());
   std::copy(std::begin(id.writer_guid().entityId.value), std::end(id.writer_guid().entityId.value),
             meta.writer.begin() + 12);
   meta.sequence = id.sequence_number().to64long();
@@ -414,10 +421,10 @@ bool deserialize(TypeFactory type, const std::uint8_t* data, std::size_t size, v
   }
 }
 
-std::uint64_t unread(ReaderImpl& r) { return r.reader_->get_unread_count(); }
+std::uint64_t unread(ReaderImpl& r) { return r.reader()->get_unread_count(); }
 WaitResult wait_data(ReaderImpl& r, std::chrono::nanoseconds timeout) {
   return wait_for(r.waitable_, r.p_.shutdown_, timeout,
-                  [&] { return r.reader_->get_unread_count() > 0; });
+                  [&] { return r.reader()->get_unread_count() > 0; });
 }
 std::size_t matched(const ReaderImpl& r) { return r.matched_; }
 WaitResult wait_matched(ReaderImpl& r, std::size_t n, std::chrono::nanoseconds timeout) {

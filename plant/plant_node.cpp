@@ -4,9 +4,10 @@
 // Start: health RUNNING, then wait (dds.discovery_timeout_s) for a uvms/command writer and
 // plant.start_state_readers uvms/state readers, then state 0.
 // lockstep: state k, then wait for the command with state_seq == k (older ones are dropped),
-//   apply, step, state k+1, then truth k (off the controller's path). No command within dds.liveness_timeout_s (wall clock; state 0 also
-//   gets dds.discovery_timeout_s): degraded, the safe command for that step, and from then on
-//   a wait of one period per step until commands resume. Acknowledgements every 500 steps.
+//   apply, step, state k+1, then truth k (off the controller's path). No command within
+//   dds.liveness_timeout_s (wall clock; state 0 also gets dds.discovery_timeout_s): degraded, the
+//   safe command for that step, and from then on a wait of one period per step until commands
+//   resume. Acknowledgements every 500 steps.
 // realtime: state k is published at t_k; commands are taken as they arrive until the absolute
 //   deadline t_k+1 (next += dt); step k then integrates with the newest one (normally the
 //   answer to state k, so an on-time loop reproduces lockstep); none yet, or older than
@@ -15,8 +16,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <functional>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -114,14 +119,21 @@ class PlantNode {
         vehicle_(s_.vehicle),
         state_w_(rt.participant(), ud::topics::kState),
         truth_w_(rt.participant(), ud::topics::kTruth),
-        command_r_(rt.participant(), ud::topics::kCommand),
         estimate_r_(rt.participant(), ud::topics::kEstimate),
         publish_wall_(kPublishRing),
         publish_seq_(kPublishRing, ~0ULL),
         duration_ns_(std::llround(s_.duration_s * 1e9)),
         liveness_(seconds(s_.dds.liveness_timeout_s)),
         period_(std::chrono::nanoseconds(plant.options().dt_ns)),
-        lockstep_(s_.clock == uc::Clock::kLockstep) {}
+        lockstep_(s_.clock == uc::Clock::kLockstep) {
+    if (lockstep_) {
+      command_r_.emplace(rt.participant(), ud::topics::kCommand,
+                         std::function<void(const uvms::Command&)>(
+                             [this](const uvms::Command& c) { on_command(c); }));
+    } else {
+      command_r_.emplace(rt.participant(), ud::topics::kCommand);
+    }
+  }
 
   // Runs the loop; the figures are written (results_ready) before the endpoints are deleted.
   int run() {
@@ -155,13 +167,13 @@ class PlantNode {
   void wait_for_peers() {
     const auto deadline = Clock::now() + seconds(s_.dds.discovery_timeout_s);
     auto left = [&] { return std::max(Clock::duration::zero(), deadline - Clock::now()); };
-    if (command_r_.wait_for_writers(1, left()) != ud::WaitResult::kReady) {
+    if (command_r_->wait_for_writers(1, left()) != ud::WaitResult::kReady) {
       peers_missing_ = true;
     }
     // The optimiser instances (when the law takes their gains) read every state too, and
     // period 0 is solved on state 0.
-    const auto readers = static_cast<std::size_t>(
-        std::max(0, s_.plant.start_state_readers) + uvms::control::gains_instances(s_));
+    const auto readers = static_cast<std::size_t>(std::max(0, s_.plant.start_state_readers) +
+                                                  uvms::control::gains_instances(s_));
     if (readers > 0 && state_w_.wait_for_readers(readers, left()) != ud::WaitResult::kReady) {
       peers_missing_ = true;
     }
@@ -174,20 +186,33 @@ class PlantNode {
   // --- publishing -------------------------------------------------------------------------
 
   void publish_state(std::uint32_t flags) {
+    stamp_state(flags);
+    send_state();
+  }
+
+  // State k into state_msg_, its publish time stamped.
+  void stamp_state(std::uint32_t flags) {
     const up::StateSample& s = plant_.state();
     fill_state(s, vehicle_, flags, state_msg_);
     const auto slot = static_cast<std::size_t>(s.k % kPublishRing);
     publish_seq_[slot] = s.k;
     publish_wall_[slot] = Clock::now();
+  }
+
+  // Writes state_msg_ (state k). Lockstep may run far ahead of real time: never more than the
+  // writers' KEEP_LAST 1000 history ahead of a slow reliable reader, so every kAckEvery states
+  // it waits for the readers' acknowledgements. (Realtime never blocks here.)
+  void send_state() {
+    const std::uint64_t k = state_msg_.seq();
     state_w_.write(state_msg_);
-    rt_.health().set_progress(s.t_ns, s.k);
-    // Lockstep may run far ahead of real time: never more than the writers' KEEP_LAST 1000
-    // history ahead of a slow reliable reader. (Realtime never blocks here.)
-    if (lockstep_ && s.k > 0 && s.k % kAckEvery == 0) {
+    rt_.health().set_progress(state_msg_.t_ns(), k);
+    if (needs_ack_wait(k)) {
       if (!state_w_.wait_for_acknowledgments(liveness_)) ++ack_timeouts_;
       if (!truth_w_.wait_for_acknowledgments(liveness_)) ++ack_timeouts_;
     }
   }
+
+  bool needs_ack_wait(std::uint64_t k) const { return lockstep_ && k > 0 && k % kAckEvery == 0; }
 
   void publish_truth() {
     take_truth();
@@ -243,59 +268,98 @@ class PlantNode {
 
   // --- lockstep ---------------------------------------------------------------------------
 
-  // Takes commands until the one answering state k; false on timeout or stop.
-  bool wait_command(std::uint64_t k, Clock::duration timeout) {
-    const auto deadline = Clock::now() + timeout;
-    for (;;) {
-      bool got = false;
-      while (!got && command_r_.take_next(command_)) {
-        if (command_.vehicle() != vehicle_) {
-          ++other_vehicle_;
-          continue;
-        }
-        ++commands_received_;
-        const std::uint64_t seq = command_.state_seq();
-        record_latency(seq, Clock::now());
-        if (seq == k) {
-          got = true;
-        } else if (seq < k) {
-          ++stale_commands_;
-          ++rt_.health().stale_inputs;
-        } else {
-          ++future_commands_;
-        }
-      }
-      poll_estimates();
-      if (got) return true;
-      const auto now = Clock::now();
-      if (now >= deadline || rt_.stop_requested()) return false;
-      if (command_r_.wait(deadline - now) == ud::WaitResult::kShutdown) return false;
+  // Lockstep, fast path: command k steps the plant on the DDS receive thread as it arrives
+  // (apply, step, state k+1, truth k), which saves a thread hand-off per step
+  // (bench/README.md). The main thread takes the steps that may block or wait: state 0, a
+  // degraded plant (safe command after dds.liveness_timeout_s, then one period per step), the
+  // acknowledgement waits every kAckEvery states, the last state, and stop. It never holds
+  // mu_ while it writes or waits on DDS. Lock order: the command reader's Fast DDS lock (the
+  // callback runs under it), mu_, then the writers and the estimate reader.
+  void on_command(const uvms::Command& c) {
+    std::lock_guard lk(mu_);
+    if (closed_) return;
+    if (c.vehicle() != vehicle_) {
+      ++other_vehicle_;
+      return;
     }
+    ++commands_received_;
+    const std::uint64_t seq = c.state_seq();
+    record_latency(seq, Clock::now());
+    poll_estimates();
+    if (seq < expect_) {
+      ++stale_commands_;
+      ++rt_.health().stale_inputs;
+      return;
+    }
+    if (seq > expect_) {
+      ++future_commands_;
+      return;
+    }
+    if (main_turn_ || have_stash_ || degraded_ || rt_.stop_requested() ||
+        plant_.t_ns() + period_ns() >= duration_ns_ || needs_ack_wait(seq + 1)) {
+      stash_ = c;
+      have_stash_ = true;
+      cv_.notify_one();
+      return;
+    }
+    apply_command(c);
+    take_truth();
+    plant_.step();
+    expect_ = plant_.k();
+    stamp_state(0);
+    send_state();  // no acknowledgement wait: needs_ack_wait(seq + 1) is false
+    truth_w_.write(truth_msg_);
+    last_publish_ = Clock::now();
+  }
+
+  std::int64_t period_ns() const {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(period_).count();
   }
 
   void run_lockstep() {
     // The controller may take a while to answer state 0 (unless it never showed up at all).
     const auto startup =
         peers_missing_ ? liveness_ : std::max(liveness_, seconds(s_.dds.discovery_timeout_s));
+    rt_.health().set_state(uvms::NODE_RUNNING, "lockstep");
+    std::unique_lock lk(mu_);
     std::uint32_t flags = 0;
     bool truth_pending = false;
-    rt_.health().set_state(uvms::NODE_RUNNING, "lockstep");
-    while (!rt_.stop_requested()) {
-      publish_state(flags);
-      // Truth k after state k+1: the controller is already answering while it goes out.
-      if (truth_pending) truth_w_.write(truth_msg_);
+    expect_ = plant_.k();
+    for (;;) {
+      // The main thread's step: publish state k (unlocked), then hand the turn over.
+      stamp_state(flags);
+      lk.unlock();
+      send_state();
+      if (truth_pending) truth_w_.write(truth_msg_);  // truth k-1 after state k
+      lk.lock();
       truth_pending = false;
-      if (plant_.t_ns() >= duration_ns_) break;
-      const std::uint64_t k = plant_.k();
-      const Clock::duration timeout =
-          degraded_ ? std::max<Clock::duration>(period_, std::chrono::milliseconds(1))
-                    : (k == 0 ? startup : liveness_);
-      if (wait_command(k, timeout)) {
+      last_publish_ = Clock::now();
+      if (plant_.t_ns() >= duration_ns_ || rt_.stop_requested()) break;
+      main_turn_ = false;
+      // Wait for the callback's steps until it hands back: a stashed command, a timeout, stop.
+      for (;;) {
+        const auto timeout = degraded_
+                                 ? std::max<Clock::duration>(period_, std::chrono::milliseconds(1))
+                                 : (expect_ == 0 ? startup : liveness_);
+        // In slices: stop (Ctrl-C) does not notify cv_; estimates are taken meanwhile (an
+        // undrained reader would stall the observer's writer while no command comes).
+        const auto slice =
+            std::min(last_publish_ + timeout, Clock::now() + std::chrono::milliseconds(50));
+        const bool woke =
+            cv_.wait_until(lk, slice, [&] { return have_stash_ || rt_.stop_requested(); });
+        if (woke || Clock::now() >= last_publish_ + timeout) break;
+        poll_estimates();
+      }
+      main_turn_ = true;
+      poll_estimates();
+      if (rt_.stop_requested()) break;
+      if (plant_.t_ns() >= duration_ns_) break;  // the callback published the last state
+      if (have_stash_) {
+        have_stash_ = false;
         set_degraded(false, "lockstep: commands resumed");
-        apply_command(command_);
+        apply_command(stash_);
         flags = 0;
       } else {
-        if (rt_.stop_requested()) break;
         set_degraded(true, "lockstep: no command within dds.liveness_timeout_s: safe command");
         plant_.apply_safe();
         ++degraded_steps_;
@@ -304,7 +368,10 @@ class PlantNode {
       take_truth();
       truth_pending = true;
       plant_.step();
+      expect_ = plant_.k();
     }
+    closed_ = true;
+    lk.unlock();
     if (truth_pending) truth_w_.write(truth_msg_);  // stopped before state k+1
   }
 
@@ -324,7 +391,7 @@ class PlantNode {
       // Take commands as they arrive until this step's deadline (for the latency figures).
       bool fresh = false;
       for (;;) {
-        while (command_r_.take_next(command_)) {
+        while (command_r_->take_next(command_)) {
           if (command_.vehicle() != vehicle_) {
             ++other_vehicle_;
             continue;
@@ -346,7 +413,7 @@ class PlantNode {
         poll_estimates();
         const auto now = Clock::now();
         if (now >= next || rt_.stop_requested()) break;
-        if (command_r_.wait(next - now) == ud::WaitResult::kShutdown) break;
+        if (command_r_->wait(next - now) == ud::WaitResult::kShutdown) break;
       }
       if (rt_.stop_requested()) break;
 
@@ -413,7 +480,7 @@ class PlantNode {
     p["stale_commands"] = stale_commands_;
     p["future_commands"] = future_commands_;
     p["other_vehicle_commands"] = other_vehicle_;
-    p["commands_lost"] = command_r_.lost();
+    p["commands_lost"] = command_r_->lost();
     p["latency_samples"] = latency_.count();
     p["estimates_received"] = errors_.estimates();
     p["estimates_matched"] = errors_.matched();
@@ -432,7 +499,6 @@ class PlantNode {
   std::uint32_t vehicle_;
   ud::Writer<uvms::State> state_w_;
   ud::Writer<uvms::Truth> truth_w_;
-  ud::Reader<uvms::Command> command_r_;
   ud::Reader<uvms::Estimate> estimate_r_;
   uvms::State state_msg_{};
   uvms::Truth truth_msg_{};
@@ -446,12 +512,24 @@ class PlantNode {
   Clock::duration liveness_;
   Clock::duration period_;
   Clock::time_point wall_start_{}, wall_end_{};
+  Clock::time_point last_publish_{};
   bool lockstep_;
   bool degraded_ = false;
   bool peers_missing_ = false;
   std::uint64_t degraded_steps_ = 0, stale_steps_ = 0, deadline_misses_ = 0;
   std::uint64_t commands_received_ = 0, stale_commands_ = 0, future_commands_ = 0;
   std::uint64_t other_vehicle_ = 0, ack_timeouts_ = 0;
+  // Lockstep: the receive thread's steps and the main thread's turn (on_command).
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::uint64_t expect_ = 0;  // the state whose command steps the plant
+  bool main_turn_ = true;     // the main thread steps: the callback only stashes
+  bool have_stash_ = false;   // command expect_ arrived during the main thread's turn
+  uvms::Command stash_{};
+  bool closed_ = false;
+  std::uint32_t lockstep_flags_ = 0;
+  // Last: deleted first, so its callback never sees the members above gone.
+  std::optional<ud::Reader<uvms::Command>> command_r_;
 };
 
 }  // namespace
