@@ -295,11 +295,11 @@ class ControllerNode {
   // Lockstep, fast path: state k is answered on the DDS receive thread as it arrives when
   // its inputs are already here (estimate k-1, the gains switching at k), which saves the
   // controller a thread hand-off per step (bench/README.md). Otherwise it is queued and the
-  // main thread waits for them (deadlines as in realtime-free lockstep: estimate_deadline,
-  // gains_deadline), never holding mu_ while it waits, so the receive thread keeps taking
-  // the estimates and gains it waits for. Lock order: a reader's Fast DDS lock (the callback
-  // runs under it), then mu_, then the writers'; the main thread takes mu_ and the writers
-  // only, never the state reader. Both paths answer in state order.
+  // main thread waits for them (until estimate_deadline, then gains_deadline), never holding
+  // mu_ while it waits, so the receive thread keeps taking the estimates and gains. Lock order: a
+  // reader's Fast DDS lock (the callback runs under it), then mu_, then the writers'; the main
+  // thread takes mu_ and the writers only, never the state reader. Both paths answer in state
+  // order.
   void on_state(const uvms::State& st) {
     std::lock_guard lk(mu_);
     if (closed_ || rt_.stop_requested()) return;
@@ -328,6 +328,19 @@ class ControllerNode {
     return true;
   }
 
+  // Until ready() (called under mu_), stop or `by`, waiting on `reader` without mu_.
+  template <class R, class Ready>
+  void wait_unlocked(std::unique_lock<std::mutex>& lk, Clock::time_point by, R& reader,
+                     Ready ready) {
+    while (!rt_.stop_requested() && !ready()) {
+      const auto now = Clock::now();
+      if (now >= by) return;
+      lk.unlock();
+      reader.wait(std::min<Clock::duration>(by - now, 100ms));
+      lk.lock();
+    }
+  }
+
   void lockstep() {
     std::unique_lock lk(mu_);
     while (!rt_.stop_requested()) {
@@ -335,31 +348,22 @@ class ControllerNode {
       if (queue_.empty()) continue;
       const uvms::State st = queue_.front();
       const std::uint64_t k = st.seq();
-      // Wait for estimate k-1, then for the gains, as the plain loop did; unlocked.
-      const auto est_by = estimate_deadline();
-      while (uses_estimate_ && k > 0 && !estimate_lost_ && !rt_.stop_requested()) {
-        drain_estimates();
-        if (ring_.find(k - 1) != nullptr) break;
-        const auto now = Clock::now();
-        if (now >= est_by) break;
-        lk.unlock();
-        estimates_->wait(std::min<Clock::duration>(est_by - now, 100ms));
-        lk.lock();
+      // Wait for estimate k-1, then for the gains due at k.
+      if (uses_estimate_ && k > 0 && !estimate_lost_) {
+        wait_unlocked(lk, estimate_deadline(), *estimates_, [&] {
+          drain_estimates();
+          return ring_.find(k - 1) != nullptr;
+        });
       }
       const Vec12* e = estimate_for(k, Clock::now());
-      // e points into ring_, which only this lock's holder writes: copy before unlocking.
+      // e points into ring_, which the receive thread refills meanwhile: copy it.
       const std::optional<Vec12> estimate = e ? std::optional<Vec12>(*e) : std::nullopt;
-      const auto gains_by = gains_deadline();
-      while (instances_ > 0 && !optimizer_lost_ && !rt_.stop_requested()) {
-        const auto n = schedule_.period_switching_at(k);
-        if (!n) break;
-        drain_gains();
-        if (book_.complete(*n)) break;
-        const auto now = Clock::now();
-        if (now >= gains_by) break;
-        lk.unlock();
-        gains_.wait(std::min<Clock::duration>(gains_by - now, 100ms));
-        lk.lock();
+      const auto n = schedule_.period_switching_at(k);
+      if (instances_ > 0 && !optimizer_lost_ && n) {
+        wait_unlocked(lk, gains_deadline(), gains_, [&] {
+          drain_gains();
+          return book_.complete(*n);
+        });
       }
       answer(st, estimate ? &*estimate : nullptr, Clock::now());
       queue_.pop_front();

@@ -4,7 +4,8 @@
 // Start: health RUNNING, then wait (dds.discovery_timeout_s) for a uvms/command writer and
 // plant.start_state_readers uvms/state readers, then state 0.
 // lockstep: state k, then wait for the command with state_seq == k (older ones are dropped),
-//   apply, step, state k+1, then truth k (off the controller's path). No command within
+//   apply, step, state k+1, then truth k (off the controller's path); normally on the DDS
+//   receive thread as the command arrives (on_command). No command within
 //   dds.liveness_timeout_s (wall clock; state 0 also gets dds.discovery_timeout_s): degraded, the
 //   safe command for that step, and from then on a wait of one period per step until commands
 //   resume. Acknowledgements every 500 steps.
@@ -353,7 +354,6 @@ class PlantNode {
       main_turn_ = true;
       poll_estimates();
       if (rt_.stop_requested()) break;
-      if (plant_.t_ns() >= duration_ns_) break;  // the callback published the last state
       if (have_stash_) {
         have_stash_ = false;
         set_degraded(false, "lockstep: commands resumed");
