@@ -34,15 +34,18 @@ void Validate(SectionChecker& c, const Scenario& s) {
 
 std::filesystem::path installed_data_dir() { return UVMS_INSTALLED_DATA_DIR; }
 
-bool is_recorder(const ProcessConfig& process) {
-  return std::filesystem::path(process.command).filename() == "uvms-recorder";
+namespace {
+bool runs(const ProcessConfig& process, std::string_view command) {
+  return std::filesystem::path(process.command).filename() == command;
 }
+}  // namespace
+
+bool is_recorder(const ProcessConfig& process) { return runs(process, "uvms-recorder"); }
 
 std::size_t processes_in_graph(const Scenario& scenario, std::string_view command) {
-  return static_cast<std::size_t>(std::count_if(
-      scenario.processes.begin(), scenario.processes.end(), [&](const ProcessConfig& p) {
-        return std::filesystem::path(p.command).filename() == command;
-      }));
+  return static_cast<std::size_t>(
+      std::count_if(scenario.processes.begin(), scenario.processes.end(),
+                    [&](const ProcessConfig& p) { return runs(p, command); }));
 }
 
 std::size_t recorders_in_graph(const Scenario& scenario) {

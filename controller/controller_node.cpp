@@ -156,8 +156,12 @@ class ControllerNode {
   const Vec12* estimate_for(std::uint64_t k, Clock::time_point deadline) {
     if (!uses_estimate_ || k == 0) return nullptr;
     for (;;) {
-      drain_estimates();
-      if (const Vec12* e = ring_.find(k - 1)) {
+      const Vec12* e = ring_.find(k - 1);  // often already taken (inputs_ready)
+      if (e == nullptr) {
+        drain_estimates();
+        e = ring_.find(k - 1);
+      }
+      if (e != nullptr) {
         if (estimate_lost_) {
           estimate_lost_ = false;
           rt_.health().set_state(uvms::NODE_RUNNING, "estimates back");

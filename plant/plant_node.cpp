@@ -297,7 +297,7 @@ class PlantNode {
       return;
     }
     if (main_turn_ || have_stash_ || degraded_ || rt_.stop_requested() ||
-        plant_.t_ns() + period_ns() >= duration_ns_ || needs_ack_wait(seq + 1)) {
+        plant_.t_ns() + plant_.options().dt_ns >= duration_ns_ || needs_ack_wait(seq + 1)) {
       stash_ = c;
       have_stash_ = true;
       cv_.notify_one();
@@ -311,10 +311,6 @@ class PlantNode {
     send_state();  // no acknowledgement wait: needs_ack_wait(seq + 1) is false
     truth_w_.write(truth_msg_);
     last_publish_ = Clock::now();
-  }
-
-  std::int64_t period_ns() const {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(period_).count();
   }
 
   void run_lockstep() {
@@ -527,7 +523,6 @@ class PlantNode {
   bool have_stash_ = false;   // command expect_ arrived during the main thread's turn
   uvms::Command stash_{};
   bool closed_ = false;
-  std::uint32_t lockstep_flags_ = 0;
   // Last: deleted first, so its callback never sees the members above gone.
   std::optional<ud::Reader<uvms::Command>> command_r_;
 };
