@@ -176,7 +176,7 @@ void BM_LawStep(benchmark::State& state) {
   const Setup& s = setup();
   ucl::ControlLaw law(s.nominal, uc::ControlLaw::kProposed, s.scenario.controller,
                       s.scenario.plant);
-  law.set_gains(ucl::default_gains(s.scenario.gains));
+  law.set_gains(ucl::default_gains(s.scenario.gains, s.scenario.hinf));
   std::vector<ucl::LawInput> inputs;
   inputs.reserve(s.records.size());
   for (const Record& r : s.records) {

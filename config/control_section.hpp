@@ -11,6 +11,8 @@
 
 namespace uvms::config {
 
+class SectionChecker;
+
 enum class ControlLaw { kProposed, kCtcNdo, kCtcHinf, kCtc, kSmc, kPid, kHinfKleinman };
 
 template <>
@@ -129,6 +131,57 @@ void Visit(Archive& a, GainsSection& s) {
   a.Field("delay_steps", s.delay_steps,
           {.min = 0, .max = 100000, .help = "lockstep: gains switch at state_seq + delay_steps"});
 }
+
+enum class HinfPreset { kDefault, kUnit, kCustom };
+
+template <>
+struct EnumTraits<HinfPreset> {
+  static constexpr std::array<std::string_view, 3> kNames{"default", "unit", "custom"};
+};
+
+/// One group's weights of the performance output z_i = [c_e e_i; c_de de_i; rho u_i]
+/// (DESIGN.md section 10.1). c_e in 1/s^2, c_de in 1/s, rho dimensionless.
+struct HinfGroupWeights {
+  double c_e = 1000.0;
+  double c_de = 1.0;
+  double rho = 1.0;
+  bool operator==(const HinfGroupWeights&) const = default;
+};
+
+template <class Archive>
+void Visit(Archive& a, HinfGroupWeights& s) {
+  a.Field("c_e", s.c_e, {.unit = "1/s^2", .min = 0, .max = 1e6, .help = "weight of the error e in z"});
+  a.Field("c_de", s.c_de, {.unit = "1/s", .min = 0, .max = 1e6, .help = "weight of the error rate de in z"});
+  a.Field("rho", s.rho, {.min = 0, .max = 1e6, .min_exclusive = true, .help = "weight of the H-infinity input u in z"});
+}
+
+/// `hinf:` the H-infinity performance output. `weights` picks a preset:
+///  - `default`: c_e = 1000 1/s^2, c_de = 1 1/s, rho = 1 on both groups (our choice, README
+///    "H-infinity weights"): at the default gains the H-infinity term is most of the feedback;
+///  - `unit`: c_e = c_de = rho = 1, the paper's literal C1 = I, D12 = I (eq. 37);
+///  - `custom`: the `vehicle` and `arm` values below.
+/// `vehicle` (DOFs 1-6) and `arm` (joints 1-6) may only be given with `custom`.
+struct HinfSection {
+  HinfPreset weights = HinfPreset::kDefault;
+  HinfGroupWeights vehicle{};
+  HinfGroupWeights arm{};
+  bool operator==(const HinfSection&) const = default;
+};
+
+template <class Archive>
+void Visit(Archive& a, HinfSection& s) {
+  a.Field("weights", s.weights,
+          {.help = "performance-output weights: default (ours), unit (the paper's C1 = I, D12 = I) "
+                   "or custom (vehicle, arm)"});
+  a.Field("vehicle", s.vehicle, {.help = "vehicle DOFs' weights (weights: custom only)"});
+  a.Field("arm", s.arm, {.help = "joints' weights (weights: custom only)"});
+}
+
+/// A preset other than custom with vehicle or arm values is an error.
+void Validate(SectionChecker& c, const HinfSection& s);
+
+/// The weights of group g (0 vehicle, 1 arm) that `s` stands for (the preset resolved).
+HinfGroupWeights resolved_weights(const HinfSection& s, int group);
 
 /// `observer:` the nonlinear disturbance observer (DESIGN.md section 5).
 struct ObserverSection {

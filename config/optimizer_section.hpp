@@ -16,11 +16,22 @@ struct EnumTraits<OptAlgorithm> {
       "wolf_pack", "gwo", "pso", "ga", "aco", "kleinman", "reference"};
 };
 
-/// The paper's Table 4 (defaults) for `wolf_pack`.
+enum class Parametrization { kStructured, kDirect };
+
+template <>
+struct EnumTraits<Parametrization> {
+  static constexpr std::array<std::string_view, 2> kNames{"structured", "direct"};
+};
+
+/// The paper's Table 4 for `wolf_pack`, with n and t_max scaled to the online budget: with
+/// Table 4's n = 200 and T_max = 100 one iteration costs 15,720 evaluations, so the online
+/// budget (optimizer.max_evals = 20,000) holds a single iteration and the pack never leaves
+/// its seed. n = 20 and t_max = 10 (both / 10) give about 66 iterations in the same budget.
+/// Set n: 200, t_max: 100 for Table 4 as printed (about 1.57 million evaluations a solve).
 struct WolfPackSection {
   int num_max = 100;    ///< global iterations
-  int n = 200;          ///< wolves
-  int t_max = 100;      ///< searching repetitions
+  int n = 20;           ///< wolves (Table 4: 200)
+  int t_max = 10;       ///< searching repetitions (Table 4: 100)
   int k_max = 10;       ///< running steps
   int e_max = 20;       ///< attacking steps
   double alpha = 0.7;   ///< searching-wolf fraction
@@ -67,6 +78,15 @@ void Visit(Archive& a, CompareSection& s) {
 
 struct OptimizerSection {
   OptAlgorithm algorithm = OptAlgorithm::kWolfPack;
+  /// structured: per DOF (p, v, s), X and W from the Riccati design at s gamma*(p, v)
+  /// (36 numbers, LMI-feasible by construction); direct: the paper's 84 numbers (p, v, the
+  /// Cholesky factor of X, W). DESIGN.md section 10.2.
+  Parametrization parametrization = Parametrization::kStructured;
+  double s_max = 10.0;         ///< structured: level factor s in [1 + 1e-6, s_max]
+  /// structured: cost = max_i g_i^2 + epsilon sum_i g_i^2. 0.1: large enough that a random
+  /// step which improves most DOFs improves the cost although the 12 DOFs start tied at the
+  /// max (with 1e-3 the tie is the paper's thin sliver again), small enough that the max leads.
+  double cost_epsilon = 0.1;
   int instances = 0;           ///< optimiser processes; 0 = none (default gains stay)
   int instance = 0;            ///< this process's instance id (set per process by --set)
   double period_s = 0.1;       ///< lockstep: a solve every period of sim time
@@ -86,6 +106,16 @@ struct OptimizerSection {
 template <class Archive>
 void Visit(Archive& a, OptimizerSection& s) {
   a.Field("algorithm", s.algorithm, {.help = "optimisation algorithm (DESIGN.md section 7)"});
+  a.Field("parametrization", s.parametrization,
+          {.help = "search space: structured (p, v, level factor per DOF) or direct (the paper's "
+                   "p, v, X, W)"});
+  a.Field("s_max", s.s_max,
+          {.min = 1.001, .max = 1000,
+           .help = "structured: largest level factor s (gamma_i = s gamma*_i); also caps a "
+                   "feasible gamma at s_max rho in either space"});
+  a.Field("cost_epsilon", s.cost_epsilon,
+          {.min = 0, .max = 1,
+           .help = "structured: cost = max_i gamma_i^2 + epsilon sum_i gamma_i^2 (tunes every DOF)"});
   a.Field("instances", s.instances, {.min = 0, .max = 32, .help = "optimiser processes (islands); 0 = none"});
   a.Field("instance", s.instance, {.min = 0, .max = 31, .help = "this process's instance id"});
   a.Field("period_s", s.period_s, {.unit = "s", .min = 0.001, .max = 1000, .help = "lockstep: one solve per period of sim time"});

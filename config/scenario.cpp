@@ -32,6 +32,26 @@ void Validate(SectionChecker& c, const Scenario& s) {
   }
 }
 
+void Validate(SectionChecker& c, const HinfSection& s) {
+  if (s.weights == HinfPreset::kCustom) return;
+  const HinfGroupWeights untouched{};
+  for (const auto& [key, group] : {std::pair{"vehicle", &s.vehicle}, std::pair{"arm", &s.arm}}) {
+    if (*group != untouched) {
+      c.fail({key}, detail::cat("weights are given but hinf.weights is '", enum_name(s.weights),
+                                "': set hinf.weights: custom to use them"));
+    }
+  }
+}
+
+HinfGroupWeights resolved_weights(const HinfSection& s, int group) {
+  switch (s.weights) {
+    case HinfPreset::kDefault: return HinfGroupWeights{};
+    case HinfPreset::kUnit: return HinfGroupWeights{.c_e = 1.0, .c_de = 1.0, .rho = 1.0};
+    case HinfPreset::kCustom: return group == 0 ? s.vehicle : s.arm;
+  }
+  return HinfGroupWeights{};
+}
+
 std::filesystem::path installed_data_dir() { return UVMS_INSTALLED_DATA_DIR; }
 
 namespace {

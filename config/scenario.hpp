@@ -143,6 +143,7 @@ struct Scenario {
   ReferenceSection reference{};
   ControllerSection controller{};
   GainsSection gains{};
+  HinfSection hinf{};
   ObserverSection observer{};
   OptimizerSection optimizer{};
   RecorderSection recorder{};
@@ -174,6 +175,7 @@ void Visit(Archive& a, Scenario& s) {
   a.Field("reference", s.reference, {.help = "end-effector path to joint/vehicle references"});
   a.Field("controller", s.controller, {.help = "control law and loop"});
   a.Field("gains", s.gains, {.help = "default gains and their bounds"});
+  a.Field("hinf", s.hinf, {.help = "H-infinity performance-output weights (DESIGN.md 10.1)"});
   a.Field("observer", s.observer, {.help = "nonlinear disturbance observer"});
   a.Field("optimizer", s.optimizer, {.help = "online gains optimiser (DESIGN.md section 7)"});
   a.Field("recorder", s.recorder, {.help = "recording of the run (uvms-recorder)"});

@@ -20,6 +20,19 @@ double ControllerStats::gamma_p50() const {
   return 0.5 * (*mid + *std::max_element(v.begin(), mid));
 }
 
+double ControllerStats::share_quantile(double q) const {
+  if (share_n == 0 || share_hist.empty()) return 0.0;
+  const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(share_n)));
+  std::uint64_t seen = 0;
+  for (std::size_t b = 0; b < share_hist.size(); ++b) {
+    seen += share_hist[b];
+    if (seen >= std::max<std::uint64_t>(rank, 1)) {
+      return std::min(share_max, static_cast<double>(b + 1) / static_cast<double>(kShareBins));
+    }
+  }
+  return share_max;
+}
+
 void Controller::record_gamma(double gamma) {
   if (stats_.gammas.size() < ControllerStats::kMaxGammaSets) stats_.gammas.push_back(gamma);
   stats_.gamma_max = std::max(stats_.gamma_max, gamma);
@@ -31,8 +44,9 @@ Controller::Controller(const model::Model& nominal, const config::Scenario& s, c
       law_(nominal, s.controller.law, s.controller, s.plant),
       bounds_(s.gains),
       dt_(dt) {
-  law_.set_gains(default_gains(s.gains));
+  law_.set_gains(default_gains(s.gains, s.hinf));
   stats_.gammas.reserve(ControllerStats::kMaxGammaSets);
+  stats_.share_hist.assign(ControllerStats::kShareBins, 0);
   record_gamma(law_.gains().gamma);
 }
 
@@ -56,6 +70,14 @@ const LawOutput& Controller::step(std::uint64_t k, const Vec12& q, const Vec12& 
   ++stats_.steps;
   stats_.saturated_steps += out.saturated ? 1 : 0;
   stats_.invalid_steps += out.valid ? 0 : 1;
+  if (out.valid) {
+    const double share = std::clamp(out.hinf_share, 0.0, 1.0);
+    const auto bin = std::min(ControllerStats::kShareBins - 1,
+                              static_cast<std::size_t>(share * ControllerStats::kShareBins));
+    ++stats_.share_hist[bin];
+    ++stats_.share_n;
+    stats_.share_max = std::max(stats_.share_max, share);
+  }
   stats_.no_estimate_steps += (estimate == nullptr && k > 0) ? 1 : 0;
   const double e = (ee_position - ref.ee_d).norm();
   stats_.ee_sq_sum += e * e;

@@ -32,6 +32,14 @@ struct ControllerStats {
   double gamma_max = 0;
   /// Median of `gammas` (0 if empty).
   double gamma_p50() const;
+  /// Distribution of LawOutput::hinf_share over the valid steps: a fixed histogram of
+  /// kShareBins bins on [0, 1] (no allocation per step), and the exact max.
+  static constexpr std::size_t kShareBins = 10000;
+  std::vector<std::uint32_t> share_hist;
+  std::uint64_t share_n = 0;
+  double share_max = 0;
+  /// The q-quantile (0..1) of hinf_share, to the bin's upper edge (1e-4); 0 if no steps.
+  double share_quantile(double q) const;
 };
 
 class Controller {

@@ -449,6 +449,9 @@ class ControllerNode {
       sum["ee_error_final_m"] = c.ee_last;
       sum["ee_error_max_m"] = c.ee_max;
       sum["saturated_steps"] = c.saturated_steps;
+      sum["hinf_torque_share"] = {{"p50", c.share_quantile(0.5)},
+                                  {"p99", c.share_quantile(0.99)},
+                                  {"max", c.share_max}};
       // Over the gain sets applied; smc and pid use no gains, so they have no gamma.
       const auto traits = controller_->law().traits();
       if (traits.uses_hinf || traits.optimised) {

@@ -7,7 +7,17 @@
 
 namespace uvms::control {
 
-GainSet default_gains(const config::GainsSection& c) {
+DofWeights dof_weights(const config::HinfSection& hinf) {
+  DofWeights w{};
+  for (int i = 0; i < 12; ++i) {
+    const config::HinfGroupWeights g = config::resolved_weights(hinf, i < 6 ? 0 : 1);
+    w[static_cast<std::size_t>(i)] = HinfWeights{.c_e = g.c_e, .c_de = g.c_de, .rho = g.rho};
+  }
+  return w;
+}
+
+GainSet default_gains(const config::GainsSection& c, const config::HinfSection& hinf) {
+  const DofWeights weights = dof_weights(hinf);
   GainSet g;
   g.gamma = 0;
   for (int i = 0; i < 12; ++i) {
@@ -15,7 +25,7 @@ GainSet default_gains(const config::GainsSection& c) {
     g.p(i) = c.p[k];
     g.v(i) = c.v[k];
     g.lambda(i) = c.lambda[k];
-    const HinfResult design = kleinman_design(c.p[k], c.v[k], c.gamma_factor);
+    const HinfResult design = kleinman_design(c.p[k], c.v[k], c.gamma_factor, weights[k]);
     const LmiSeed seed = lmi_feasible_seed(design);
     if (!design.feasible || !seed.valid) {
       throw std::invalid_argument("gains: the default H-infinity design of DOF " +

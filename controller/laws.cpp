@@ -136,9 +136,16 @@ const LawOutput& ControlLaw::compute(const LawInput& in, double dt) {
     }
     default: {
       // Computed torque (eq. 17): tau = M (ddq_d - V de - P e + u) + H - tau_c, u = K x.
+      Vec12 fb, u;
       for (int i = 0; i < 12; ++i) {
-        acc(i) = in.ddq_d(i) - gains_.v(i) * de(i) - gains_.p(i) * e(i);
-        if (traits_.uses_hinf) acc(i) += gains_.K(i, 0) * e(i) + gains_.K(i, 1) * de(i);
+        fb(i) = -gains_.v(i) * de(i) - gains_.p(i) * e(i);
+        u(i) = traits_.uses_hinf ? gains_.K(i, 0) * e(i) + gains_.K(i, 1) * de(i) : 0.0;
+        acc(i) = in.ddq_d(i) + fb(i) + u(i);
+      }
+      out_.hinf_share = 0;
+      if (traits_.uses_hinf) {
+        const double mu = (data_.M_q * u).norm(), mf = (data_.M_q * fb).norm();
+        if (mu + mf > 0) out_.hinf_share = mu / (mu + mf);
       }
       out_.tau_q.noalias() = data_.M_q * acc;
       out_.tau_q += data_.H_q;

@@ -35,6 +35,7 @@ struct GainSet {
   std::uint64_t period = 0;    ///< lockstep solve period it belongs to
   std::uint64_t state_seq = 0; ///< the state the solve started from
   double cost = 0;             ///< the evaluation function's value
+  double seed_cost = 0;        ///< the feasible seed's value on the same snapshot
   bool feasible = true;        ///< every constraint held at the solve's snapshot
   Mat12x2 K = Mat12x2::Zero(); ///< derived by derive_feedback()
 };
@@ -69,6 +70,11 @@ struct LawOutput {
   Vec12 tau_q = Vec12::Zero();           ///< the law's torque in q coordinates (unsaturated)
   Vec12 e = Vec12::Zero(), de = Vec12::Zero();  ///< q - q_d (yaw wrapped), dq - dq_d
   bool saturated = false;                ///< some |tau_body_unsat_i| exceeded eq. 39
+  /// |M u| / (|M u| + |M (-P e - V de)|) (q coordinates, Euclidean norms): the H-infinity
+  /// term's share of the feedback torque, in [0, 1]; 0 for laws without u (and when both
+  /// terms vanish). The plain ratio |M u| / |M(-P e - V de)| blows up where the CTC feedback
+  /// passes near 0.
+  double hinf_share = 0;
   bool valid = false;                    ///< false: a non-finite input; tau_body is zero thrust
 };
 

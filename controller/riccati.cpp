@@ -470,6 +470,153 @@ HinfResult kleinman_design(double p, double v, double gamma_factor) {
   return solve_hinf_riccati(p, v, gamma_factor * gamma_star(p, v));
 }
 
+namespace {
+
+Mat2 weight_ctc(const HinfWeights& w) {
+  Mat2 Q = Mat2::Zero();
+  Q(0, 0) = w.c_e * w.c_e;
+  Q(1, 1) = w.c_de * w.c_de;
+  return Q;
+}
+
+bool weights_valid(const HinfWeights& w) {
+  return std::isfinite(w.c_e) && std::isfinite(w.c_de) && std::isfinite(w.rho) && w.c_e >= 0.0 &&
+         w.c_de >= 0.0 && w.rho > 0.0;
+}
+
+/// The general routes solve with B2 = b / rho, so their K = -B2' P = -b' P / rho: rescale to the
+/// weighted gain K = -b' P / rho^2 and re-derive what depends on it.
+void reweight(const Mat2& A, double rho, HinfResult& r) {
+  r.K = -unit_b().transpose() * r.P / (rho * rho);
+  r.closed_loop_abscissa = spectral_abscissa(A + unit_b() * r.K);
+  if (r.feasible && min_eigenvalue_sym(r.P) > 0.0) {
+    r.W = r.K * r.X;
+  } else {
+    r.X.setZero();
+    r.W.setZero();
+  }
+}
+
+}  // namespace
+
+double weighted_open_loop_norm_sq(double p, double v, const HinfWeights& w, double* peak_s) {
+  if (!std::isfinite(p) || !std::isfinite(v) || !weights_valid(w)) {
+    if (peak_s != nullptr) *peak_s = std::numeric_limits<double>::quiet_NaN();
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  if (!(p > 0.0) || !(v > 0.0)) {
+    if (peak_s != nullptr) *peak_s = 0.0;
+    return kInf;
+  }
+  const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de;
+  // Stationary points of a(s): c_de^2 s^2 + 2 c_e^2 s - k0 = 0, k0 = c_de^2 p^2 + c_e^2 (2p - v^2).
+  // k0 <= 0: both roots <= 0 and a falls on s >= 0 (peak at 0); else the positive root,
+  // rationalised: s* = k0 / (c_e^2 + sqrt(c_e^4 + c_de^2 k0)).
+  const double k0 = cde2 * p * p + ce2 * (2.0 * p - v * v);
+  double s = 0.0;
+  if (k0 > 0.0) s = k0 / (ce2 + std::sqrt(ce2 * ce2 + cde2 * k0));
+  if (peak_s != nullptr) *peak_s = s;
+  const double den = (p - s) * (p - s) + v * v * s;
+  return (ce2 + cde2 * s) / den;
+}
+
+double gamma_star(double p, double v, const HinfWeights& w) {
+  if (!std::isfinite(p) || !std::isfinite(v) || !weights_valid(w)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  if (!(p > 0.0) || !(v > 0.0)) return w.rho;
+  const double F = weighted_open_loop_norm_sq(p, v, w);
+  const double r2 = w.rho * w.rho;
+  return std::sqrt(r2 * F / (r2 + F));
+}
+
+HinfResult solve_hinf_riccati(double p, double v, double gamma, const HinfWeights& w,
+                              const RiccatiOptions& options) {
+  if (!weights_valid(w)) {
+    HinfResult r;
+    r.gamma = gamma;
+    return r;
+  }
+  const Mat2 A = error_model_a(p, v);
+  HinfResult r = solve_hinf_riccati(A, unit_b(), unit_b() / w.rho, weight_ctc(w), gamma, options);
+  reweight(A, w.rho, r);
+  return r;
+}
+
+HinfResult solve_hinf_hamiltonian(double p, double v, double gamma, const HinfWeights& w) {
+  if (!weights_valid(w)) {
+    HinfResult r;
+    r.gamma = gamma;
+    return r;
+  }
+  const Mat2 A = error_model_a(p, v);
+  HinfResult r = solve_hinf_hamiltonian(A, unit_b(), unit_b() / w.rho, weight_ctc(w), gamma);
+  reweight(A, w.rho, r);
+  return r;
+}
+
+HinfResult riccati_closed_form(double p, double v, double gamma, const HinfWeights& w) {
+  HinfResult r;
+  r.gamma = gamma;
+  if (!std::isfinite(p) || !std::isfinite(v) || !(p > 0.0) || !(v > 0.0) ||
+      !std::isfinite(gamma) || !(gamma > 0.0) || !weights_valid(w)) {
+    r.status = RiccatiStatus::kBadInput;
+    return r;
+  }
+  const double kappa = 1.0 / (gamma * gamma) - 1.0 / (w.rho * w.rho);
+  const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de;
+  const Mat2 A = error_model_a(p, v);
+  const double disc1 = p * p - kappa * ce2;
+  if (!(disc1 > 0.0)) {
+    r.status = RiccatiStatus::kNotConverged;
+    return r;
+  }
+  const double root1 = std::sqrt(disc1);
+  const double c = ce2 / (p + root1);
+  const double m = 2.0 * c + cde2;
+  const double disc2 = v * v - kappa * m;
+  if (!(disc2 > 0.0)) {
+    r.status = RiccatiStatus::kNotConverged;
+    return r;
+  }
+  const double root2 = std::sqrt(disc2);
+  const double d = m / (v + root2);
+  const double a = v * c + p * d - kappa * c * d;
+  r.P << a, c, c, d;
+  r.K = Row2(-c, -d) / (w.rho * w.rho);
+  const Mat2 G = kappa * unit_b() * unit_b().transpose();
+  r.relative_residual = relative_residual(A, G, weight_ctc(w), r.P);
+  r.closed_loop_abscissa = spectral_abscissa(A + unit_b() * r.K);
+  // A + kappa b b' P = [0 1; -root1 -root2]: Hurwitz by construction.
+  Mat2 Aw;
+  Aw << 0.0, 1.0, -root1, -root2;
+  r.worst_case_abscissa = spectral_abscissa(Aw);
+  const double det = a * d - c * c;
+  if (!(a > 0.0) || !(det > 0.0) || !std::isfinite(det)) {
+    r.status = RiccatiStatus::kNotPsd;
+    return r;
+  }
+  r.status = RiccatiStatus::kConverged;
+  r.feasible = true;
+  r.X << d / det, -c / det, -c / det, a / det;
+  r.W = r.K * r.X;
+  return r;
+}
+
+double closed_loop_hinf_norm(double p, double v, const Row2& K, const HinfWeights& w,
+                             const SweepOptions& options) {
+  const Mat2 A_cl = error_model_a(p, v) + unit_b() * K;
+  Eigen::Matrix<double, 3, 2> C = Eigen::Matrix<double, 3, 2>::Zero();
+  C(0, 0) = w.c_e;
+  C(1, 1) = w.c_de;
+  C.row(2) = w.rho * K;
+  return hinf_norm_sweep(A_cl, unit_b(), C, Eigen::Vector3d::Zero(), options);
+}
+
+HinfResult kleinman_design(double p, double v, double gamma_factor, const HinfWeights& w) {
+  return riccati_closed_form(p, v, gamma_factor * gamma_star(p, v, w), w);
+}
+
 LmiSeed lmi_feasible_seed(const HinfResult& design, double shrink) {
   LmiSeed seed;
   if (!design.feasible || !(shrink > 0.0 && shrink < 1.0)) return seed;

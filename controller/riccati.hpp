@@ -130,6 +130,60 @@ double closed_loop_hinf_norm(double p, double v, const Eigen::RowVector2d& K,
 /// Spectral abscissa (largest real part of the eigenvalues, 1/s) of a real 2x2 matrix.
 double spectral_abscissa(const Eigen::Matrix2d& M);
 
+/// Weights of the per-DOF performance output z = [c_e e; c_de de; rho u] (DESIGN.md section
+/// 10.1): C1 = [diag(c_e, c_de); 0], D12 = [0; 0; rho], so C1'C1 = diag(c_e^2, c_de^2),
+/// D12'C1 = 0 and D12'D12 = rho^2. Units: c_e in 1/s^2 (times e in m or rad gives an
+/// acceleration, like u), c_de in 1/s, rho dimensionless. The unit weights {1, 1, 1} are the
+/// paper's literal C1 = I, D12 = I (sections 6 and 7 above).
+struct HinfWeights {
+  double c_e = 1.0;
+  double c_de = 1.0;
+  double rho = 1.0;
+  bool operator==(const HinfWeights&) const = default;
+};
+
+/// F_w(p, v) = sup_w |C G0(jw)|^2 with G0 = 1 / (-w^2 + j v w + p), C = diag(c_e, c_de): the
+/// squared H-infinity norm of w -> [c_e e; c_de de] with u = 0. Written in s = w^2,
+/// a(s) = (c_e^2 + c_de^2 s) / ((p - s)^2 + v^2 s), with its peak at
+/// s* = max(0, (-c_e^2 + sqrt(c_e^4 + c_de^4 p^2 - c_e^2 c_de^2 (v^2 - 2p))) / c_de^2)
+/// (computed without cancellation; c_de = 0 allowed). +inf if p <= 0 or v <= 0, NaN for
+/// non-finite input. `peak_s`, if given, receives s* (rad^2/s^2).
+double weighted_open_loop_norm_sq(double p, double v, const HinfWeights& w,
+                                  double* peak_s = nullptr);
+
+/// Weighted gamma*(p, v): gamma*^2 = rho^2 F_w / (rho^2 + F_w) (DESIGN.md section 10.1; the
+/// bounded real lemma on the Riccati equation below gives exactly 1/gamma*^2 = 1/F_w +
+/// 1/rho^2). Always below rho. rho if p <= 0 or v <= 0; NaN for non-finite input.
+double gamma_star(double p, double v, const HinfWeights& w);
+
+/// Weighted per-DOF Riccati design: A'P + PA + kappa P b b' P + C1'C1 = 0 with
+/// kappa = 1/gamma^2 - 1/rho^2 and K = -b'P / rho^2. kappa > 0 (gamma < rho) is the
+/// bounded-real sign, kappa < 0 the LQ sign; the iterative route (Lanzon) handles both, with
+/// B1 = b and B2 = b / rho. Same result struct as the unweighted form (K, X = P^-1, W = K X).
+HinfResult solve_hinf_riccati(double p, double v, double gamma, const HinfWeights& w,
+                              const RiccatiOptions& options = {});
+
+/// Hamiltonian cross-check of the weighted per-DOF form.
+HinfResult solve_hinf_hamiltonian(double p, double v, double gamma, const HinfWeights& w);
+
+/// The exact closed form of the weighted per-DOF Riccati solution (no iteration, no
+/// allocation, no Eigen solver): with P = [a c; c d],
+///   c = (p - sqrt(p^2 - kappa c_e^2)) / kappa,
+///   d = (v - sqrt(v^2 - kappa (2c + c_de^2))) / kappa,
+///   a = v c + p d - kappa c d,  K = -[c, d] / rho^2,
+/// each root taken in its rationalised form (c = c_e^2 / (p + sqrt(...)), likewise d), so
+/// kappa -> 0 and kappa < 0 need no special case. The smaller roots are the stabilising
+/// solution (A + kappa b b' P = [0 1; -(p - kappa c) -(v - kappa d)], both square roots > 0).
+/// feasible = false (status kNotConverged / kNotPsd / kBadInput) when a discriminant is <= 0
+/// (gamma <= gamma*), P is not positive definite, or the input is unusable. X and W are set
+/// as in the iterative route; iterations = 0, relative_residual computed.
+HinfResult riccati_closed_form(double p, double v, double gamma, const HinfWeights& w);
+
+/// H-infinity norm (sweep) of the weighted per-DOF closed loop w -> z = [c_e e; c_de de; rho u]
+/// under u = K x.
+double closed_loop_hinf_norm(double p, double v, const Eigen::RowVector2d& K,
+                             const HinfWeights& w, const SweepOptions& options = {});
+
 /// Default gamma_factor of kleinman_design (DESIGN.md section 6: gamma = 1.05 gamma*).
 inline constexpr double kDefaultGammaFactor = 1.05;
 
@@ -137,6 +191,9 @@ inline constexpr double kDefaultGammaFactor = 1.05;
 /// P and K from solve_hinf_riccati, X = P^-1, W = K X. gamma_factor must exceed 1 for a
 /// feasible result.
 HinfResult kleinman_design(double p, double v, double gamma_factor = kDefaultGammaFactor);
+/// Weighted form: gamma = gamma_factor * gamma*(p, v, w), P and K by the closed form
+/// (riccati_closed_form), which the tests check against the iterative and Hamiltonian routes.
+HinfResult kleinman_design(double p, double v, double gamma_factor, const HinfWeights& w);
 
 /// Default shrink of lmi_feasible_seed (DESIGN.md section 7).
 inline constexpr double kSeedShrink = 1e-3;

@@ -28,11 +28,12 @@ inline control::GainSet from_message(const uvms::Gains& m) {
   g.period = m.period_index();
   g.state_seq = m.state_seq();
   g.cost = m.cost();
+  g.seed_cost = m.seed_cost();
   g.feasible = m.feasible();
   return g;
 }
 
-/// Fills the gain fields, seq, instance, period, state_seq, cost, feasible of m.
+/// Fills the gain fields, seq, instance, period, state_seq, cost, seed_cost, feasible of m.
 inline void to_message(const control::GainSet& g, uvms::Gains& m) {
   for (int i = 0; i < 12; ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -51,6 +52,7 @@ inline void to_message(const control::GainSet& g, uvms::Gains& m) {
   m.period_index(g.period);
   m.state_seq(g.state_seq);
   m.cost(g.cost);
+  m.seed_cost(g.seed_cost);
   m.feasible(g.feasible);
 }
 

@@ -14,7 +14,7 @@ KEYS = [
     ("deterministic", ""), ("outcome", ""), ("sim_duration_s", "s"), ("wall_s", "s"),
     ("real_time_factor", "x"), ("steps", ""), ("ee_error_rms_m", "m"),
     ("ee_error_final_m", "m"), ("ee_error_max_m", "m"), ("tau_max_abs", "N, N m"),
-    ("tau_limit_violations", ""), ("saturated_steps", ""), ("degraded_steps", ""),
+    ("tau_limit_violations", ""), ("saturated_steps", ""), ("hinf_torque_share", ""), ("degraded_steps", ""),
     ("deadline_misses", ""), ("gains_updates", ""), ("gamma", ""),
     ("optimizer_solve_ms", "ms"), ("optimizer_evals", ""), ("optimizer_solves", ""), ("estimate_error_rms", "N, N m"),
     ("loop_latency_us", "us"),

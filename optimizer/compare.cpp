@@ -160,6 +160,7 @@ Run timed_solve(GainsSolver& g, const config::Scenario& s, const Snapshot& snap,
   o.trace = true;
   if (warm && !warm->empty()) o.starts.push_back(*warm);
   if (s.optimizer.seed_start) o.starts.push_back(ev.seed());
+  o.feasible_below = ev.infeasible_offset();
   Run r;
   r.trace.reserve(1024);
   std::uint64_t n = 0;
@@ -176,7 +177,7 @@ Run timed_solve(GainsSolver& g, const config::Scenario& s, const Snapshot& snap,
   };
   SolveResult res = g.algorithm().solve(cost, ev.bounds(), o);
   r.ms = ms_since(t0);
-  if (res.x.size() != static_cast<std::size_t>(kDim)) {
+  if (res.x.size() != static_cast<std::size_t>(ev.dim())) {
     throw std::runtime_error(cat(g.algorithm().name(), ": solve returned no point"));
   }
   if (n != res.evals) {

@@ -8,8 +8,6 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
-#include "controller/gains.hpp"
-#include "controller/riccati.hpp"
 #include "plant/plant.hpp"
 
 namespace uvms::opt {
@@ -24,24 +22,24 @@ double finite_or_huge(double v) { return std::isfinite(v) ? v : kHugeExcess; }
 
 }  // namespace
 
-double dof_gamma2(double p, double v, double l11, double l21, double l22, double w1, double w2,
-                  double* excess, double* k1, double* k2) {
-  const double x11 = l11 * l11, x12 = l11 * l21, x22 = l21 * l21 + l22 * l22;
+double dof_gamma2_x(double p, double v, double x11, double x12, double x22, double w1, double w2,
+                    const control::HinfWeights& w, double* excess, double* k1, double* k2) {
   // A X = [x12, x22; -p x11 - v x12, -p x12 - v x22]; Q = A X + X A' + b W + W' b'.
   const double ax21 = -p * x11 - v * x12, ax22 = -p * x12 - v * x22;
   const double q11 = 2.0 * x12;
   const double q12 = x22 + ax21 + w1;
   const double q22 = 2.0 * ax22 + 2.0 * w2;
-  // S' S = X X + W' W.
-  const double s11 = x11 * x11 + x12 * x12 + w1 * w1;
-  const double s12 = x11 * x12 + x12 * x22 + w1 * w2;
-  const double s22 = x12 * x12 + x22 * x22 + w2 * w2;
+  // S' S = X C1'C1 X + rho^2 W' W, C1'C1 = diag(c_e^2, c_de^2).
+  const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de, r2 = w.rho * w.rho;
+  const double s11 = ce2 * x11 * x11 + cde2 * x12 * x12 + r2 * w1 * w1;
+  const double s12 = ce2 * x11 * x12 + cde2 * x12 * x22 + r2 * w1 * w2;
+  const double s22 = ce2 * x12 * x12 + cde2 * x22 * x22 + r2 * w2 * w2;
   const double r11 = -(q11 + s11), r12 = -(q12 + s12), r22 = -(q22 + s22);
   const double det_x = x11 * x22 - x12 * x12;
   *k1 = (w1 * x22 - w2 * x12) / det_x;
   *k2 = (w2 * x11 - w1 * x12) / det_x;
   const double det_r = r11 * r22 - r12 * r12;
-  if (r11 > 0 && det_r > 0) {
+  if (r11 > 0 && det_r > 0 && x11 > 0 && det_x > 0) {
     *excess = 0;
     return r11 / det_r;
   }
@@ -50,6 +48,69 @@ double dof_gamma2(double p, double v, double l11, double l21, double l22, double
   // lambda_min(R) <= 0 here; at exactly 0 count a tiny excess so that the point stays infeasible.
   *excess = std::max(rad - half_tr, std::numeric_limits<double>::min());
   return kInf;
+}
+
+double dof_gamma2(double p, double v, double l11, double l21, double l22, double w1, double w2,
+                  const control::HinfWeights& w, double* excess, double* k1, double* k2) {
+  return dof_gamma2_x(p, v, l11 * l11, l11 * l21, l21 * l21 + l22 * l22, w1, w2, w, excess, k1,
+                      k2);
+}
+
+double dof_gamma2(double p, double v, double l11, double l21, double l22, double w1, double w2,
+                  double* excess, double* k1, double* k2) {
+  return dof_gamma2(p, v, l11, l21, l22, w1, w2, control::HinfWeights{}, excess, k1, k2);
+}
+
+DofDesignVars structured_design(double p, double v, double s, const control::HinfWeights& w,
+                                double shrink) {
+  DofDesignVars out;
+  const double gs = control::gamma_star(p, v, w);
+  const double gamma = s * gs;
+  if (!(gamma > 0.0) || !std::isfinite(gamma) || !(p > 0.0) || !(v > 0.0)) return out;
+  // control::riccati_closed_form without its diagnostics (the evaluation's inner loop).
+  const double kappa = 1.0 / (gamma * gamma) - 1.0 / (w.rho * w.rho);
+  const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de;
+  const double disc1 = p * p - kappa * ce2;
+  if (!(disc1 > 0.0)) return out;
+  const double c = ce2 / (p + std::sqrt(disc1));
+  const double m = 2.0 * c + cde2;
+  const double disc2 = v * v - kappa * m;
+  if (!(disc2 > 0.0)) return out;
+  const double d = m / (v + std::sqrt(disc2));
+  const double a = v * c + p * d - kappa * c * d;
+  const double det = a * d - c * c;
+  if (!(a > 0.0) || !(det > 0.0) || !std::isfinite(det)) return out;
+  const double r2 = w.rho * w.rho;
+  out.k1 = -c / r2;
+  out.k2 = -d / r2;
+  const double f = (1.0 - shrink) / det;
+  out.x11 = f * d;
+  out.x12 = -f * c;
+  out.x22 = f * a;
+  out.w1 = out.k1 * out.x11 + out.k2 * out.x12;
+  out.w2 = out.k1 * out.x12 + out.k2 * out.x22;
+  out.valid = std::isfinite(out.w1) && std::isfinite(out.w2);
+  return out;
+}
+
+double level_factor_of(double p, double v, double k1, double k2, const control::HinfWeights& w) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double r2 = w.rho * w.rho;
+  const double c = -k1 * r2, d = -k2 * r2;
+  const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de;
+  // From c = c_e^2 / (p + sqrt(p^2 - kappa c_e^2)) (or d's formula when c_e = 0), kappa.
+  double kappa = nan;
+  if (ce2 > 0.0 && c > 0.0) {
+    const double root = ce2 / c - p;
+    if (root >= 0.0) kappa = (p * p - root * root) / ce2;
+  } else if (d > 0.0) {
+    const double m = 2.0 * c + cde2;
+    const double root = m / d - v;
+    if (m > 0.0 && root >= 0.0) kappa = (v * v - root * root) / m;
+  }
+  const double inv_g2 = kappa + 1.0 / r2;
+  if (!(inv_g2 > 0.0)) return nan;
+  return std::sqrt(1.0 / inv_g2) / control::gamma_star(p, v, w);
 }
 
 double sampled_spectral_radius(double ke, double kde, double dt) {
@@ -89,14 +150,86 @@ Eigen::Matrix2d expm_companion(double a21, double a22, double t) {
   return E;
 }
 
+DesignSpace::DesignSpace(const config::Scenario& s)
+    : param_(s.optimizer.parametrization),
+      per_dof_(param_ == config::Parametrization::kStructured ? kStructuredPerDof : kPerDof),
+      s_max_(s.optimizer.s_max),
+      weights_(control::dof_weights(s.hinf)) {
+  const auto& g = s.gains;
+  const auto n = static_cast<std::size_t>(dim());
+  bounds_.lo.resize(n);
+  bounds_.hi.resize(n);
+  for (int i = 0; i < kDof; ++i) {
+    const auto base = static_cast<std::size_t>(per_dof_ * i);
+    if (param_ == config::Parametrization::kStructured) {
+      const double lo[kStructuredPerDof] = {g.p_min, g.v_min, kMinLevelFactor};
+      const double hi[kStructuredPerDof] = {g.p_max, g.v_max, s_max_};
+      for (int j = 0; j < kStructuredPerDof; ++j) {
+        bounds_.lo[base + static_cast<std::size_t>(j)] = lo[j];
+        bounds_.hi[base + static_cast<std::size_t>(j)] = hi[j];
+      }
+    } else {
+      const double lo[kPerDof] = {g.p_min, g.v_min, g.chol_diag_min, -g.chol_off_max,
+                                  g.chol_diag_min, -g.w_max, -g.w_max};
+      const double hi[kPerDof] = {g.p_max, g.v_max, g.chol_diag_max, g.chol_off_max,
+                                  g.chol_diag_max, g.w_max, g.w_max};
+      for (int j = 0; j < kPerDof; ++j) {
+        bounds_.lo[base + static_cast<std::size_t>(j)] = lo[j];
+        bounds_.hi[base + static_cast<std::size_t>(j)] = hi[j];
+      }
+    }
+  }
+  for (std::size_t d = 0; d < bounds_.dim(); ++d) {
+    if (!(bounds_.lo[d] < bounds_.hi[d])) {
+      throw std::invalid_argument(
+          "gains: every search bound needs min < max (check p_, v_, chol_, w_max, lambda_)");
+    }
+  }
+}
+
+bool DesignSpace::put_design(int dof, double p, double v, double s, double* x) const {
+  const auto base = static_cast<std::size_t>(per_dof_ * dof);
+  if (param_ == config::Parametrization::kStructured) {
+    const double vals[kStructuredPerDof] = {p, v, s};
+    for (std::size_t j = 0; j < kStructuredPerDof; ++j) {
+      x[base + j] = std::clamp(vals[j], bounds_.lo[base + j], bounds_.hi[base + j]);
+    }
+    return structured_design(x[base], x[base + 1], x[base + 2],
+                             weights_[static_cast<std::size_t>(dof)])
+        .valid;
+  }
+  const DofDesignVars d = structured_design(p, v, s, weights_[static_cast<std::size_t>(dof)]);
+  if (!d.valid) return false;
+  const double l11 = std::sqrt(d.x11);
+  const double l21 = d.x12 / l11;
+  const double l22 = std::sqrt(std::max(d.x22 - l21 * l21, 0.0));
+  const double vals[kPerDof] = {p, v, l11, l21, l22, d.w1, d.w2};
+  for (std::size_t j = 0; j < kPerDof; ++j) {
+    x[base + j] = std::clamp(vals[j], bounds_.lo[base + j], bounds_.hi[base + j]);
+  }
+  return true;
+}
+
 Evaluator::Evaluator(const model::Model& nominal, const config::Scenario& s)
-    : model_(nominal), data_(nominal), scenario_(s) {
+    : model_(nominal), data_(nominal), scenario_(s), space_(s) {
   const auto& o = s.optimizer;
   dt_ = 1.0 / s.controller.rate_hz;
   rho_max_ = o.max_spectral_radius;
   points_ = o.horizon_points;
   h_ = points_ > 1 ? o.horizon_s / (points_ - 1) : 0.0;
   for (int i = 0; i < 12; ++i) tau_max_(i) = s.plant.tau_max[static_cast<std::size_t>(i)];
+  weights_ = control::dof_weights(s.hinf);
+  param_ = o.parametrization;
+  per_dof_ = param_ == config::Parametrization::kStructured ? kStructuredPerDof : kPerDof;
+  s_max_ = o.s_max;
+  epsilon_ = o.cost_epsilon;
+  double rho2_max = 0, f_max = 0;
+  for (const auto& w : weights_) {
+    rho2_max = std::max(rho2_max, w.rho * w.rho);
+    f_max = std::max(f_max, control::weighted_open_loop_norm_sq(s.gains.p_min, s.gains.v_min, w));
+  }
+  hinf_cap_ = s_max_ * s_max_ * rho2_max;
+  u0_cap_ = std::isfinite(f_max) && f_max > 0 ? f_max : 1.0;
 
   // The observer's Mbar: M_q at its state 0, the scenario's initial state.
   const plant::InitialState init = plant::initial_state(s.initial);
@@ -108,36 +241,25 @@ Evaluator::Evaluator(const model::Model& nominal, const config::Scenario& s)
   mbar_diag_ = data_.M_q.diagonal();
 
   const auto& g = s.gains;
-  bounds_.lo.resize(kDim);
-  bounds_.hi.resize(kDim);
-  for (int i = 0; i < kDof; ++i) {
-    const double lo[kPerDof] = {g.p_min, g.v_min, g.chol_diag_min, -g.chol_off_max,
-                                g.chol_diag_min, -g.w_max, -g.w_max};
-    const double hi[kPerDof] = {g.p_max, g.v_max, g.chol_diag_max, g.chol_off_max,
-                                g.chol_diag_max, g.w_max, g.w_max};
-    for (int j = 0; j < kPerDof; ++j) {
-      bounds_.lo[static_cast<std::size_t>(kPerDof * i + j)] = lo[j];
-      bounds_.hi[static_cast<std::size_t>(kPerDof * i + j)] = hi[j];
+  bounds_ = space_.bounds();
+  seed_ = encode(control::default_gains(g, s.hinf));
+  if (param_ == config::Parametrization::kStructured) {
+    // The seed's level factor exactly (encode recovers it from K only up to round-off).
+    for (int i = 0; i < kDof; ++i) {
+      seed_[static_cast<std::size_t>(per_dof_ * i + 2)] =
+          std::clamp(g.gamma_factor, kMinLevelFactor, s_max_);
     }
   }
-  for (std::size_t d = 0; d < bounds_.dim(); ++d) {
-    if (!(bounds_.lo[d] < bounds_.hi[d])) {
-      throw std::invalid_argument(
-          "gains: every search bound needs min < max (check p_, v_, chol_, w_max, lambda_)");
-    }
-  }
-  seed_ = encode(control::default_gains(g));
   prepare(Snapshot{.q = q0});
 }
 
 void Evaluator::prepare(const Snapshot& snap) {
   snap_ = snap;
   traits_ = control::law_traits(snap.law);
-  infeasible_offset_ =
-      traits_.uses_hinf
-          ? 1.0
-          : std::max(1.0, control::open_loop_hinf_norm_sq(scenario_.gains.p_min,
-                                                          scenario_.gains.v_min));
+  level_cap_ = traits_.uses_hinf ? hinf_cap_ : u0_cap_;
+  const double mean_tie = param_ == config::Parametrization::kStructured ? kVelocityTieBreak : 0.0;
+  const double eps = param_ == config::Parametrization::kStructured ? epsilon_ : 0.0;
+  infeasible_offset_ = (1.0 + mean_tie) * (1.0 + kDof * eps) * (1.0 + 1e-3) * level_cap_;
 
   observer::inertia_rate(model_, data_, snap.q, snap.dq, rate_);
   const observer::BandwidthBounds bb = observer::bandwidth_bounds(scenario_.gains);
@@ -159,24 +281,55 @@ void Evaluator::prepare(const Snapshot& snap) {
   de_ = snap.dq - snap.dq_d;
 }
 
+bool Evaluator::dof_vars(int i, const double* x, double* p, double* v, DofDesignVars* d) const {
+  const double* c = x + per_dof_ * i;
+  *p = c[0];
+  *v = c[1];
+  if (param_ == config::Parametrization::kStructured) {
+    *d = structured_design(c[0], c[1], c[2], weights_[static_cast<std::size_t>(i)]);
+    return d->valid;
+  }
+  d->x11 = c[2] * c[2];
+  d->x12 = c[2] * c[3];
+  d->x22 = c[3] * c[3] + c[4] * c[4];
+  d->w1 = c[5];
+  d->w2 = c[6];
+  d->valid = true;
+  return true;
+}
+
 Evaluation Evaluator::evaluate(const double* x) {
   Evaluation ev;
-  double gamma2 = 0;
+  double gamma2 = 0, gamma2_sum = 0, v_sum = 0;
   std::array<double, kDof> ke{}, kde{}, xe{}, xd{};
   std::array<Eigen::Matrix2d, kDof> phi;
   for (int i = 0; i < kDof; ++i) {
-    const double* c = x + kPerDof * i;
-    const double p = c[0], v = c[1];
-    double k1 = 0, k2 = 0;
+    const auto k = static_cast<std::size_t>(i);
+    double p = 0, v = 0, k1 = 0, k2 = 0, g2 = 0;
+    DofDesignVars d;
+    const bool have = dof_vars(i, x, &p, &v, &d);
     if (traits_.uses_hinf) {
       double excess = 0;
-      const double g2 = dof_gamma2(p, v, c[2], c[3], c[4], c[5], c[6], &excess, &k1, &k2);
+      if (have) {
+        g2 = dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, weights_[k], &excess, &k1, &k2);
+      } else {
+        excess = kHugeExcess;  // structured: a design that cannot exist (bad input)
+        g2 = kInf;
+      }
       ev.lmi_excess += finite_or_huge(excess);
-      if (excess == 0) gamma2 = std::max(gamma2, g2);
+      if (excess != 0) g2 = kInf;
     } else {
-      gamma2 = std::max(gamma2, control::open_loop_hinf_norm_sq(p, v));
+      g2 = control::weighted_open_loop_norm_sq(p, v, weights_[k]);
     }
-    const auto k = static_cast<std::size_t>(i);
+    ev.gamma2_dof(i) = g2;
+    if (std::isfinite(g2)) {
+      gamma2 = std::max(gamma2, g2);
+      gamma2_sum += g2;
+      ev.level_excess += std::max(0.0, g2 / level_cap_ - 1.0);
+    } else if (!traits_.uses_hinf) {
+      ev.level_excess += kHugeExcess;
+    }
+    v_sum += v / scenario_.gains.v_max;
     ke[k] = -p + k1;
     kde[k] = -v + k2;
     const double rho = sampled_spectral_radius(ke[k], kde[k], dt_);
@@ -210,24 +363,30 @@ Evaluation Evaluator::evaluate(const double* x) {
   }
   ev.observer_excess = observer_excess_;
   ev.gamma2 = gamma2;
-  const double violation =
-      ev.lmi_excess + ev.torque_excess + ev.stability_excess + ev.observer_excess;
+  const double violation = ev.lmi_excess + ev.level_excess + ev.torque_excess +
+                           ev.stability_excess + ev.observer_excess;
   ev.feasible = violation == 0 && std::isfinite(gamma2);
-  ev.cost = ev.feasible ? gamma2 : infeasible_offset_ + std::min(violation, 1e12);
+  double feasible_cost = gamma2;
+  if (param_ == config::Parametrization::kStructured) {
+    feasible_cost = gamma2 * (1.0 + kVelocityTieBreak * v_sum / kDof) + epsilon_ * gamma2_sum;
+  }
+  ev.cost = ev.feasible ? feasible_cost : infeasible_offset_ + std::min(violation, 1e12);
   return ev;
 }
 
 control::GainSet Evaluator::gains(const double* x) {
   control::GainSet g;
   for (int i = 0; i < kDof; ++i) {
-    const double* c = x + kPerDof * i;
-    g.p(i) = c[0];
-    g.v(i) = c[1];
-    g.x11(i) = c[2] * c[2];
-    g.x12(i) = c[2] * c[3];
-    g.x22(i) = c[3] * c[3] + c[4] * c[4];
-    g.w1(i) = c[5];
-    g.w2(i) = c[6];
+    double p = 0, v = 0;
+    DofDesignVars d;
+    dof_vars(i, x, &p, &v, &d);
+    g.p(i) = p;
+    g.v(i) = v;
+    g.x11(i) = d.x11;
+    g.x12(i) = d.x12;
+    g.x22(i) = d.x22;
+    g.w1(i) = d.w1;
+    g.w2(i) = d.w2;
   }
   g.lambda = bandwidth_.lambda;
   const Evaluation ev = evaluate(x);
@@ -237,15 +396,32 @@ control::GainSet Evaluator::gains(const double* x) {
 }
 
 std::vector<double> Evaluator::encode(const control::GainSet& g) const {
-  std::vector<double> x(kDim);
+  std::vector<double> x(static_cast<std::size_t>(dim()));
   for (int i = 0; i < kDof; ++i) {
-    double* c = x.data() + kPerDof * i;
+    double* c = x.data() + per_dof_ * i;
+    if (param_ == config::Parametrization::kStructured) {
+      // s from K (the Riccati gain of a structured design); anything else: the default factor.
+      const double det = g.x11(i) * g.x22(i) - g.x12(i) * g.x12(i);
+      double s = std::numeric_limits<double>::quiet_NaN();
+      if (g.x11(i) > 0 && det > 0) {
+        const double k1 = (g.w1(i) * g.x22(i) - g.w2(i) * g.x12(i)) / det;
+        const double k2 = (g.w2(i) * g.x11(i) - g.w1(i) * g.x12(i)) / det;
+        s = level_factor_of(g.p(i), g.v(i), k1, k2, weights_[static_cast<std::size_t>(i)]);
+      }
+      if (!std::isfinite(s)) s = scenario_.gains.gamma_factor;
+      const double v[kStructuredPerDof] = {g.p(i), g.v(i), s};
+      for (int j = 0; j < kStructuredPerDof; ++j) {
+        const auto d = static_cast<std::size_t>(per_dof_ * i + j);
+        c[j] = std::clamp(v[j], bounds_.lo[d], bounds_.hi[d]);
+      }
+      continue;
+    }
     const double l11 = std::sqrt(std::max(g.x11(i), 0.0));
     const double l21 = l11 > 0 ? g.x12(i) / l11 : 0.0;
     const double l22 = std::sqrt(std::max(g.x22(i) - l21 * l21, 0.0));
     const double v[kPerDof] = {g.p(i), g.v(i), l11, l21, l22, g.w1(i), g.w2(i)};
     for (int j = 0; j < kPerDof; ++j) {
-      const auto d = static_cast<std::size_t>(kPerDof * i + j);
+      const auto d = static_cast<std::size_t>(per_dof_ * i + j);
       c[j] = std::clamp(v[j], bounds_.lo[d], bounds_.hi[d]);
     }
   }
@@ -264,11 +440,18 @@ Report20 Evaluator::report20(const double* x) {
   r.lhs = ev.gamma2 * w2;
   double s2 = 0;
   for (int i = 0; i < kDof; ++i) {
-    const double* c = x + kPerDof * i;
-    double excess = 0, k1 = 0, k2 = 0;
-    if (traits_.uses_hinf) dof_gamma2(c[0], c[1], c[2], c[3], c[4], c[5], c[6], &excess, &k1, &k2);
+    const auto k = static_cast<std::size_t>(i);
+    double p = 0, v = 0, k1 = 0, k2 = 0, excess = 0;
+    DofDesignVars d;
+    dof_vars(i, x, &p, &v, &d);
+    if (traits_.uses_hinf && d.valid) {
+      dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, weights_[k], &excess, &k1, &k2);
+    }
+    // sigma = z of the weighted output.
     const double u = k1 * e_(i) + k2 * de_(i);
-    s2 += e_(i) * e_(i) + de_(i) * de_(i) + u * u;
+    const auto& w = weights_[k];
+    s2 += w.c_e * w.c_e * e_(i) * e_(i) + w.c_de * w.c_de * de_(i) * de_(i) +
+          w.rho * w.rho * u * u;
   }
   r.rhs = std::sqrt(s2);
   return r;

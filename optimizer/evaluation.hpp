@@ -1,22 +1,41 @@
 #pragma once
-// The evaluation function of DESIGN.md section 7 (paper eq. 37 with constraints 19, 21, 22):
-// a pure function of a snapshot of the loop and a candidate gain vector, allocation-free.
+// The evaluation function of DESIGN.md sections 7 and 10 (paper eq. 37 with constraints 19, 21,
+// 22): a pure function of a snapshot of the loop and a candidate, allocation-free.
 //
-// Decision vector (kDim = 84 doubles), per DOF i at x[7 i .. 7 i + 6]:
-//   p_i (1/s^2), v_i (1/s)            CTC gains, A_i = [0 1; -p_i -v_i]
-//   l11, l21, l22                     Cholesky factor of the LMI block X_i = L L^T (l11, l22 > 0)
-//   w1, w2                            W_i (1x2), so K_i = W_i X_i^-1
+// Performance output per DOF (section 10.1): z_i = [c_e e_i; c_de de_i; rho u_i] with the
+// weights of the scenario's `hinf:` section (controller/riccati.hpp HinfWeights), in LMI (19),
+// in the u = 0 laws' closed form and in every design below.
+//
+// Two decision vectors (`optimizer.parametrization`, section 10.2):
+//  - direct (kDim = 84 doubles, per DOF i at x[7 i .. 7 i + 6]), the paper's literal vector:
+//      p_i (1/s^2), v_i (1/s)        CTC gains, A_i = [0 1; -p_i -v_i]
+//      l11, l21, l22                 Cholesky factor of the LMI block X_i = L L^T (l11, l22 > 0)
+//      w1, w2                        W_i (1x2), so K_i = W_i X_i^-1
+//  - structured (kStructuredDim = 36, per DOF at x[3 i .. 3 i + 2]): p_i, v_i and the level
+//      factor s_i in [1 + 1e-6, s_max]; X_i and W_i are the closed-form Riccati design at
+//      gamma_i = s_i gamma*_i(p_i, v_i) pulled inside the LMI boundary
+//      (X = (1 - 1e-3) P^-1, W = K X), so every candidate is LMI-feasible by construction.
 // The observer bandwidth is not searched: the cost does not depend on it, and DESIGN.md section 5
 // fixes it as the largest value within its bounds meeting (22) and the discrete condition, so
 // it is computed once per snapshot (Evaluator::prepare) and published with the solution.
 //
-// Cost: gamma^2 (max over DOFs) when every constraint holds, else offset + graded violation:
-//  (19) per DOF, with S = [X; W] and R = -(A X + X A' + b W + W' b' + S' S) (the Schur
-//       complement of the -I3 block), Phi < 0 iff R > 0 and the smallest gamma^2 of the LMI is
-//       (R^-1)_22 = R_11 / det R (closed form, no SDP). Violation: the positive part of
-//       -lambda_min(R), zero exactly on the feasible side (same sign as lambda_max(Phi)).
-//       Laws with u = 0 (ctc_ndo, ctc): K = 0 and gamma^2 = F(p, v), the squared H-infinity norm
-//       of (sI - A)^-1 b; X, W are ignored.
+// Cost when every constraint holds:
+//  direct:      max_i gamma_i^2 (the paper's eq. 37);
+//  structured:  max_i gamma_i^2 (1 + 1e-6 mean_i(v_i / v_max)) + epsilon sum_i gamma_i^2:
+//               with the max alone 11 DOFs would be undetermined; the tiny v term breaks the
+//               tie towards smaller v where the level does not depend on v.
+// Otherwise offset + graded violation, with the offset above every feasible cost:
+//  (19) per DOF, with S = [c_e x1; c_de x2; rho W] (rows of C1 X + D12 W) and
+//       R = -(A X + X A' + b W + W' b' + S' S) (the Schur complement of the -I3 block), Phi < 0
+//       iff R > 0 and the smallest gamma^2 of the LMI is (R^-1)_22 = R_11 / det R (closed form,
+//       no SDP). Violation: the positive part of -lambda_min(R).
+//       Laws with u = 0 (ctc_ndo, ctc): K = 0 and gamma^2 = F_w(p, v), the weighted squared
+//       H-infinity norm of w -> [c_e e; c_de de]; X, W (or s) are ignored.
+//  level: a feasible gamma_i^2 must not exceed the cap, s_max^2 max_i rho_i^2 for the
+//       H-infinity laws (a structured candidate is below it by construction) and
+//       max_i F_w(p_min, v_min) for the u = 0 laws; violation: the relative excess. The offset is
+//       (1 + 12 epsilon) (1 + 1e-3) cap, so every feasible cost is below every infeasible one
+//       whatever the weights.
 //  (21) the running law's torque (eq. 17; without M u for u = 0 laws, without tau_c for
 //       tau_c = 0 laws) mapped to the body frame, tau_body = T^-T tau_q, within the eq. 39
 //       limits at horizon_points points t = 0 .. horizon_s, with M, H, tau_c and ddq_d frozen at
@@ -26,9 +45,7 @@
 //  (22) and the discrete observer condition: at the snapshot's bandwidth (candidate-independent).
 //  Sampled loop: per DOF, the zero-order-hold loop of e'' = a at the control period dt,
 //       Phi_d = [1 dt; 0 1] + [dt^2/2; dt] [-p + K1, -v + K2], spectral radius <= max_spectral_radius.
-// The offset is 1 for the H-infinity laws (a feasible gamma^2 is < 1 there) and
-// max(1, F(p_min, v_min)) for the u = 0 laws, so that every feasible point beats every
-// infeasible one. (20) is not enforced; report20() gives its two sides.
+// (20) is not enforced; report20() gives its two sides.
 
 #include <array>
 #include <cstdint>
@@ -37,7 +54,9 @@
 #include <Eigen/Core>
 
 #include "config/scenario.hpp"
+#include "controller/gains.hpp"
 #include "controller/laws.hpp"
+#include "controller/riccati.hpp"
 #include "model/model.hpp"
 #include "observer/ndo.hpp"
 #include "optimizer/problem.hpp"
@@ -48,8 +67,15 @@ using model::Mat12;
 using model::Vec12;
 
 inline constexpr int kDof = 12;
-inline constexpr int kPerDof = 7;
-inline constexpr int kDim = kDof * kPerDof;
+inline constexpr int kPerDof = 7;                ///< direct layout
+inline constexpr int kDim = kDof * kPerDof;      ///< direct layout
+inline constexpr int kStructuredPerDof = 3;      ///< structured layout: p, v, s
+inline constexpr int kStructuredDim = kDof * kStructuredPerDof;
+/// Smallest level factor of the structured space: at s = 1 exactly the closed form's
+/// discriminant goes negative by round-off.
+inline constexpr double kMinLevelFactor = 1.0 + 1e-6;
+/// Relative weight of the structured cost's tie-break towards smaller v.
+inline constexpr double kVelocityTieBreak = 1e-6;
 
 /// What the optimiser sees of the loop at one instant (q coordinates).
 struct Snapshot {
@@ -67,31 +93,82 @@ struct Evaluation {
   double gamma2 = 0;           ///< max over DOFs (meaningful where lmi_excess = 0)
   bool feasible = false;
   double lmi_excess = 0;       ///< (19)
+  double level_excess = 0;     ///< a gamma_i^2 above the cap
   double torque_excess = 0;    ///< (21)
   double stability_excess = 0; ///< sampled loop
   double observer_excess = 0;  ///< (22) and the discrete condition
   double torque_ratio_max = 0; ///< max |tau_body| / tau_max over the horizon
   double spectral_radius_max = 0;
   Vec12 tau_now = Vec12::Zero();  ///< the law's unsaturated body torque at t = 0 of the horizon
+  Vec12 gamma2_dof = Vec12::Zero();  ///< gamma_i^2 per DOF (the u = 0 laws: F_w)
 };
 
 /// Both sides of constraint (20), gamma^2 w_max^2 <= ||sigma||, at the snapshot (reported).
 struct Report20 {
   double lhs = 0;  ///< gamma^2 w_max^2, w_max^2 = ||M^-1|| 2 kappa lambda_max(M) ||X_o||^2 / (pi0 lambda_min(X_o))
-  double rhs = 0;  ///< ||sigma|| = ||[x; u]|| at the snapshot
+  double rhs = 0;  ///< ||sigma|| = ||z|| (the weighted output) at the snapshot
   bool holds() const { return lhs <= rhs; }
 };
 
-/// Per-DOF closed form of (19): the smallest gamma^2 for (p, v, X = L L', W), or +inf with
-/// *excess = -lambda_min(R) > 0 when Phi is not negative definite. K receives W X^-1.
+/// Per-DOF closed form of (19) with the weights w: the smallest gamma^2 for (p, v, X, W), or
+/// +inf with *excess = -lambda_min(R) > 0 when Phi is not negative definite. K receives W X^-1.
+double dof_gamma2_x(double p, double v, double x11, double x12, double x22, double w1, double w2,
+                    const control::HinfWeights& w, double* excess, double* k1, double* k2);
+/// The same with X = L L' given by its Cholesky factor.
+double dof_gamma2(double p, double v, double l11, double l21, double l22, double w1, double w2,
+                  const control::HinfWeights& w, double* excess, double* k1, double* k2);
+/// Unit weights (the paper's literal C1 = I, D12 = I).
 double dof_gamma2(double p, double v, double l11, double l21, double l22, double w1, double w2,
                   double* excess, double* k1, double* k2);
+
+/// One DOF's LMI variables and gain.
+struct DofDesignVars {
+  double x11 = 0, x12 = 0, x22 = 0, w1 = 0, w2 = 0;  ///< X (shrunk inside the boundary), W
+  double k1 = 0, k2 = 0;                             ///< K = W X^-1 = the Riccati gain
+  bool valid = false;
+};
+
+/// The structured space's design of one DOF: the closed-form weighted Riccati solution at
+/// gamma = s gamma*(p, v, w) (control::riccati_closed_form, inlined without its diagnostics),
+/// X = (1 - shrink) P^-1, W = K X. valid = false if the design is infeasible (s <= 1 or bad
+/// input). No allocation.
+DofDesignVars structured_design(double p, double v, double s, const control::HinfWeights& w,
+                                double shrink = control::kSeedShrink);
+
+/// The level factor s with K = the Riccati gain at s gamma*(p, v, w) (the inverse of
+/// structured_design's K), or NaN if K is not such a gain.
+double level_factor_of(double p, double v, double k1, double k2, const control::HinfWeights& w);
 
 /// Spectral radius of the sampled loop of one DOF (see the file comment).
 double sampled_spectral_radius(double ke, double kde, double dt);
 
 /// exp(A t) for A = [0 1; a21 a22] (closed form).
 Eigen::Matrix2d expm_companion(double a21, double a22, double t);
+
+/// The search space of a scenario (`optimizer.parametrization`, `gains` bounds, `hinf`
+/// weights): its box, and how a per-DOF Riccati design is written into a candidate. Shared by
+/// the evaluator and the structured algorithms (kleinman, reference).
+class DesignSpace {
+ public:
+  /// Throws std::invalid_argument if a bound pair is not min < max.
+  explicit DesignSpace(const config::Scenario& s);
+  config::Parametrization parametrization() const { return param_; }
+  int per_dof() const { return per_dof_; }
+  int dim() const { return kDof * per_dof_; }
+  const Bounds& bounds() const { return bounds_; }
+  const control::DofWeights& weights() const { return weights_; }
+  double s_max() const { return s_max_; }
+  /// Writes DOF i's Riccati design at (p, v, gamma = s gamma*_i) into x (clamped to the box);
+  /// false if the design is infeasible.
+  bool put_design(int dof, double p, double v, double s, double* x) const;
+
+ private:
+  config::Parametrization param_;
+  int per_dof_;
+  double s_max_;
+  control::DofWeights weights_;
+  Bounds bounds_;
+};
 
 class Evaluator {
  public:
@@ -103,7 +180,7 @@ class Evaluator {
   void prepare(const Snapshot& snap);
   const Snapshot& snapshot() const { return snap_; }
 
-  /// The cost of candidate x (kDim doubles). No allocation.
+  /// The cost of candidate x (dim() doubles). No allocation.
   double cost(const double* x) { return evaluate(x).cost; }
   Evaluation evaluate(const double* x);
 
@@ -111,11 +188,19 @@ class Evaluator {
   control::GainSet gains(const double* x);
   /// x of a gain set (X_i -> Cholesky factor), clamped into the bounds.
   std::vector<double> encode(const control::GainSet& g) const;
-  /// The search box from the `gains` section.
+  /// The search box from the `gains` section (and s in [kMinLevelFactor, s_max]).
   const Bounds& bounds() const { return bounds_; }
   /// The feasible seed: the Riccati design at the default gains (controller/gains.hpp),
   /// pulled inside the LMI boundary, encoded.
   const std::vector<double>& seed() const { return seed_; }
+  /// The search space, its length and per-DOF stride.
+  config::Parametrization parametrization() const { return param_; }
+  int dim() const { return kDof * per_dof_; }
+  int per_dof() const { return per_dof_; }
+  const DesignSpace& space() const { return space_; }
+  const control::DofWeights& weights() const { return weights_; }
+  /// The offset of the infeasible costs (above every feasible cost).
+  double infeasible_offset() const { return infeasible_offset_; }
   /// The observer bandwidth rule at the prepared snapshot.
   const observer::BandwidthLimit& bandwidth() const { return bandwidth_; }
   Report20 report20(const double* x);
@@ -123,14 +208,25 @@ class Evaluator {
   double dt() const { return dt_; }
 
  private:
+  /// DOF i's p, v and LMI variables from x (either space); false if a structured design fails.
+  bool dof_vars(int i, const double* x, double* p, double* v, DofDesignVars* d) const;
+
   const model::Model& model_;
   model::Data data_;
   config::Scenario scenario_;
+  DesignSpace space_;
   control::LawTraits traits_{};
   Snapshot snap_;
   double dt_ = 1e-3;
   double rho_max_ = 0.99;
   double infeasible_offset_ = 1.0;
+  double level_cap_ = 1.0;
+  double hinf_cap_ = 1.0, u0_cap_ = 1.0;
+  control::DofWeights weights_{};
+  config::Parametrization param_ = config::Parametrization::kStructured;
+  int per_dof_ = kStructuredPerDof;
+  double s_max_ = 10.0;
+  double epsilon_ = 1e-3;
   int points_ = 20;
   double h_ = 0.0;  // spacing of the horizon points (s)
   Vec12 tau_max_;

@@ -38,6 +38,9 @@ struct SolveOptions {
   double target = -1e300;
   /// Record a trace point whenever the best improves (and at the end).
   bool trace = false;
+  /// Costs below this are feasible (the evaluation function's infeasible offset); the
+  /// structured algorithms (kleinman, reference) bisect on it.
+  double feasible_below = 1.0;
 };
 
 struct SolveResult {

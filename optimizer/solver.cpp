@@ -31,10 +31,10 @@ std::unique_ptr<Algorithm> make_algorithm(config::OptAlgorithm a, const config::
     case A::kPso: return std::make_unique<PagmoAlgorithm>("pso", pp);
     case A::kGa: return std::make_unique<PagmoAlgorithm>("ga", pp);
     case A::kAco: return std::make_unique<PagmoAlgorithm>("aco", pp);
-    case A::kKleinman: return std::make_unique<KleinmanAlgorithm>(s.gains);
+    case A::kKleinman: return std::make_unique<KleinmanAlgorithm>(s);
     case A::kReference:
       return std::make_unique<ReferenceAlgorithm>(
-          s.gains, 1.0 / s.controller.rate_hz, o.max_spectral_radius, o.compare.reference_starts,
+          s, 1.0 / s.controller.rate_hz, o.max_spectral_radius, o.compare.reference_starts,
           o.compare.reference_start_evals);
   }
   throw std::invalid_argument("unknown optimizer.algorithm");
@@ -70,9 +70,10 @@ Solution GainsSolver::solve(const Snapshot& snap, std::uint64_t period,
   o.trace = trace;
   if (!last_.empty()) o.starts.push_back(last_);
   for (const auto& m : migrants) {
-    if (m.size() == static_cast<std::size_t>(kDim)) o.starts.push_back(m);
+    if (m.size() == static_cast<std::size_t>(evaluator_.dim())) o.starts.push_back(m);
   }
   if (scenario_.optimizer.seed_start) o.starts.push_back(evaluator_.seed());
+  o.feasible_below = evaluator_.infeasible_offset();
   const CostFunction cost = [this](const double* x) { return evaluator_.cost(x); };
   SolveResult r = algorithm_->solve(cost, evaluator_.bounds(), o);
   Solution out;
@@ -87,6 +88,7 @@ Solution GainsSolver::solve(const Snapshot& snap, std::uint64_t period,
   out.gains.period = period;
   out.gains.state_seq = snap.state_seq;
   out.gains.cost = out.eval.cost;
+  out.gains.seed_cost = evaluator_.cost(evaluator_.seed().data());
   out.gains.feasible = out.eval.feasible;
   last_ = out.x;
   return out;

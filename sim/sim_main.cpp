@@ -61,6 +61,8 @@ int main(int argc, char** argv) {
     j["tau_max_abs"] = to_vec(r.tau_max_abs);
     j["tau_limit_violations"] = r.tau_limit_violations;
     j["saturated_steps"] = r.saturated_steps;
+    j["hinf_torque_share"] = {{"p50", r.hinf_share_p50}, {"p99", r.hinf_share_p99},
+                              {"max", r.hinf_share_max}};
     j["estimate_error_rms"] = to_vec(r.estimate_error_rms);
     j["static_torque_margin_min"] = r.static_torque_margin_min;
     j["static_torque_margin_joint"] = r.static_torque_margin_joint + 1;

@@ -19,7 +19,7 @@ struct Simulation::Parts {
         options(plant::plant_options(s.plant)),
         plant(truth, nominal, options,
               s.disturbance.enabled
-                  ? plant::Disturbance(s.disturbance, plant::noise_seed(s.seed), options.dt_ns)
+                  ? plant::Disturbance(s.disturbance, s.seed, options.dt_ns)
                   : plant::Disturbance::none(options.dt_ns),
               plant::initial_state(s.initial)),
         dt(static_cast<double>(options.dt_ns) * 1e-9),
@@ -163,6 +163,9 @@ RunSummary Simulation::summary() const {
     r.ee_error_final_m = c.ee_last;
     r.ee_error_max_m = c.ee_max;
     r.saturated_steps = c.saturated_steps;
+    r.hinf_share_p50 = c.share_quantile(0.5);
+    r.hinf_share_p99 = c.share_quantile(0.99);
+    r.hinf_share_max = c.share_max;
     r.invalid_commands = c.invalid_steps;
     r.static_torque_margin_min = s.controller->generator().stats().min_static_torque_margin;
     r.static_torque_margin_joint = s.controller->generator().stats().min_margin_joint;

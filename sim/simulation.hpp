@@ -46,6 +46,7 @@ struct RunSummary {
   Vec12 tau_max_abs = Vec12::Zero();
   std::uint64_t tau_limit_violations = 0;
   std::uint64_t saturated_steps = 0;
+  double hinf_share_p50 = 0, hinf_share_p99 = 0, hinf_share_max = 0;  ///< LawOutput::hinf_share
   std::uint64_t invalid_commands = 0;
   Vec12 estimate_error_rms = Vec12::Zero();
   double static_torque_margin_min = 1;

@@ -62,7 +62,7 @@ TEST(Gains, FeedbackIsWTimesXInverse) {
 
 TEST(Gains, ValidationRejectsNonFiniteOutOfBoundsAndNonSpd) {
   const uvms::config::GainsSection bounds;
-  const uc::GainSet ok = uc::default_gains(bounds);
+  const uc::GainSet ok = uc::default_gains(bounds, {});
   EXPECT_FALSE(uc::check_gains(ok, bounds).has_value());
   auto bad = ok;
   bad.v(2) = std::nan("");
@@ -78,19 +78,33 @@ TEST(Gains, ValidationRejectsNonFiniteOutOfBoundsAndNonSpd) {
   EXPECT_EQ(uc::check_gains(bad, bounds).value(), "W of DOF 1 is outside its bounds");
 }
 
-TEST(Gains, DefaultsAreTheRiccatiDesignAndStabilise) {
-  const uvms::config::GainsSection c;
-  const uc::GainSet g = uc::default_gains(c);
-  for (int i = 0; i < 12; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    const uc::HinfResult d = uc::kleinman_design(c.p[k], c.v[k], c.gamma_factor);
-    ASSERT_TRUE(d.feasible);
-    EXPECT_NEAR(g.K(i, 0), d.K(0), 1e-9 * (1 + std::abs(d.K(0))));
-    EXPECT_NEAR(g.K(i, 1), d.K(1), 1e-9 * (1 + std::abs(d.K(1))));
-    Eigen::Matrix2d A = uc::error_model_a(c.p[k], c.v[k]);
-    A.row(1) += Eigen::RowVector2d(g.K(i, 0), g.K(i, 1));
-    EXPECT_LT(uc::spectral_abscissa(A), 0.0);
-    EXPECT_GE(g.gamma, uc::gamma_star(c.p[k], c.v[k]));
+// The default set is the weighted Riccati design at gamma_factor x gamma*: its K equals the
+// design's, and an independent frequency sweep of the weighted closed loop w -> z finds a norm
+// below the design level and above gamma* (a wrong K, weight or level fails one of the three).
+TEST(Gains, DefaultsAreTheRiccatiDesignAndAchieveTheirLevel) {
+  using uvms::config::HinfPreset;
+  for (const HinfPreset preset : {HinfPreset::kDefault, HinfPreset::kUnit}) {
+    SCOPED_TRACE(std::string(uvms::config::enum_name(preset)));
+    const uvms::config::GainsSection c;
+    uvms::config::HinfSection h;
+    h.weights = preset;
+    const uc::GainSet g = uc::default_gains(c, h);
+    const uc::DofWeights w = uc::dof_weights(h);
+    for (int i = 0; i < 12; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const uc::HinfResult d = uc::kleinman_design(c.p[k], c.v[k], c.gamma_factor, w[k]);
+      ASSERT_TRUE(d.feasible);
+      EXPECT_NEAR(g.K(i, 0), d.K(0), 1e-9 * (1 + std::abs(d.K(0))));
+      EXPECT_NEAR(g.K(i, 1), d.K(1), 1e-9 * (1 + std::abs(d.K(1))));
+      Eigen::Matrix2d A = uc::error_model_a(c.p[k], c.v[k]);
+      A.row(1) += Eigen::RowVector2d(g.K(i, 0), g.K(i, 1));
+      EXPECT_LT(uc::spectral_abscissa(A), 0.0);
+      const double norm = uc::closed_loop_hinf_norm(
+          c.p[k], c.v[k], Eigen::RowVector2d(g.K(i, 0), g.K(i, 1)), w[k]);
+      const double gs = uc::gamma_star(c.p[k], c.v[k], w[k]);
+      EXPECT_LT(norm, c.gamma_factor * gs * (1 + 1e-9));
+      EXPECT_GT(norm, gs * (1 - 1e-9));
+    }
   }
 }
 
@@ -104,7 +118,7 @@ TEST(Laws, TrackingErrorWrapsYaw) {
 TEST(Laws, NonFiniteInputGivesZeroThrustAndInvalid) {
   const um::Model m(shipped());
   uc::ControlLaw law(m, uvms::config::ControlLaw::kCtc, {}, {});
-  law.set_gains(uc::default_gains({}));
+  law.set_gains(uc::default_gains({}, {}));
   uc::LawInput in;
   in.q = grasp_q();
   in.q_d = in.q;
@@ -124,7 +138,7 @@ TEST(Laws, EveryLawComputesWithoutAllocating) {
                          L::kHinfKleinman}) {
     SCOPED_TRACE(std::string(uvms::config::enum_name(law_id)));
     uc::ControlLaw law(m, law_id, {}, {});
-    law.set_gains(uc::default_gains({}));
+    law.set_gains(uc::default_gains({}, {}));
     uc::LawInput in;
     in.q = grasp_q();
     in.q_d = in.q;
@@ -155,7 +169,7 @@ TEST(Laws, EveryLawComputesWithoutAllocating) {
 TEST(Laws, SaturatesToEq39AndFlagsIt) {
   const um::Model m(shipped());
   uc::ControlLaw law(m, uvms::config::ControlLaw::kCtc, {}, {});
-  law.set_gains(uc::default_gains({}));
+  law.set_gains(uc::default_gains({}, {}));
   uc::LawInput in;
   in.q = grasp_q();
   in.q_d = in.q;
@@ -193,7 +207,7 @@ double ctc_deviation(double dt, const um::Terms& terms) {
   uvms::config::GainsSection gs;
   gs.p = {1, 1, 1, 1, 1, 1, 4, 4, 4, 4, 4, 4};
   gs.v = {2, 2, 2, 2, 2, 2, 4, 4, 4, 4, 4, 4};
-  const uc::GainSet g = uc::default_gains(gs);
+  const uc::GainSet g = uc::default_gains(gs, {});
   law.set_gains(g);
   // Per-DOF exact discretisation of x' = [0 1; 0 0] x + [0; 1] a, a = -p e - v de held.
   Eigen::Matrix2d Ad;

@@ -396,6 +396,159 @@ TEST(KleinmanDesign, GammaFactorAndLmiVariables) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Weighted output z = [c_e e; c_de de; rho u] (DESIGN.md section 10.1)
+
+/// Seeded weights over a wide range: c_e in [0.1, 3000], c_de in [0.01, 30], rho in [0.1, 10].
+HinfWeights random_weights(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  auto log_uniform = [&](double lo, double hi) {
+    return std::exp(std::log(lo) + u01(rng) * (std::log(hi) - std::log(lo)));
+  };
+  return HinfWeights{.c_e = log_uniform(0.1, 3000.0), .c_de = log_uniform(0.01, 30.0),
+                     .rho = log_uniform(0.1, 10.0)};
+}
+
+/// a(s) of the weighted open loop, evaluated directly; and its brute-force supremum over s >= 0
+/// with the argmax.
+double weighted_a(double p, double v, const HinfWeights& w, double s) {
+  return (w.c_e * w.c_e + w.c_de * w.c_de * s) / ((p - s) * (p - s) + v * v * s);
+}
+double brute_force_weighted_F(double p, double v, const HinfWeights& w, double* argmax) {
+  double best = weighted_a(p, v, w, 0.0), best_s = 0.0;
+  const int n = 100000;
+  const double lo = std::log(1e-8), hi = std::log(1e8);
+  const double step = (hi - lo) / (n - 1);
+  for (int i = 0; i < n; ++i) {
+    const double s = std::exp(lo + i * step);
+    const double f = weighted_a(p, v, w, s);
+    if (f > best) {
+      best = f;
+      best_s = s;
+    }
+  }
+  if (best_s > 0.0) {
+    const double a = best_s * std::exp(-2.0 * step), b = best_s * std::exp(2.0 * step);
+    for (int i = 0; i <= 20000; ++i) {
+      const double s = a + (b - a) * i / 20000.0;
+      const double f = weighted_a(p, v, w, s);
+      if (f > best) {
+        best = f;
+        best_s = s;
+      }
+    }
+  }
+  *argmax = best_s;
+  return best;
+}
+
+TEST(WeightedGammaStar, UnitWeightsAreThePapersLiteralForm) {
+  for (const auto& c : seeded_cases(50)) {
+    EXPECT_NEAR(gamma_star(c.p, c.v, HinfWeights{}), gamma_star(c.p, c.v),
+                1e-12 * gamma_star(c.p, c.v));
+  }
+}
+
+TEST(WeightedGammaStar, PeakAndLevelMatchABruteForceSweep) {
+  std::mt19937_64 rng(0x3e1a);
+  for (const auto& c : seeded_cases(60, 0x77u)) {
+    const HinfWeights w = random_weights(rng);
+    double s_bf = 0.0, s_cf = 0.0;
+    const double f_bf = brute_force_weighted_F(c.p, c.v, w, &s_bf);
+    const double f_cf = weighted_open_loop_norm_sq(c.p, c.v, w, &s_cf);
+    EXPECT_NEAR(f_cf, f_bf, 1e-7 * f_bf) << c.p << " " << c.v;
+    EXPECT_GE(f_cf, f_bf * (1 - 1e-12));  // the closed form is the supremum, not a grid point
+    if (s_bf > 0.0) EXPECT_NEAR(s_cf, s_bf, 1e-3 * s_bf + 1e-9) << c.p << " " << c.v;
+    const double g = gamma_star(c.p, c.v, w);
+    EXPECT_LT(g, w.rho);
+    EXPECT_NEAR(g * g, w.rho * w.rho * f_bf / (w.rho * w.rho + f_bf), 1e-7 * g * g);
+  }
+}
+
+TEST(WeightedGammaStar, IsTheHamiltonianBisectionLevel) {
+  // The smallest gamma for which the Hamiltonian route finds a stabilising P >= 0, by bisection,
+  // independently of the closed form of F.
+  std::mt19937_64 rng(0x9a11);
+  for (const auto& c : seeded_cases(25, 0x123u)) {
+    const HinfWeights w = random_weights(rng);
+    const double g = gamma_star(c.p, c.v, w);
+    double lo = 1e-3 * g, hi = 1e3 * w.rho;
+    ASSERT_TRUE(solve_hinf_hamiltonian(c.p, c.v, hi, w).feasible);
+    for (int it = 0; it < 80; ++it) {
+      const double mid = std::sqrt(lo * hi);
+      (solve_hinf_hamiltonian(c.p, c.v, mid, w).feasible ? hi : lo) = mid;
+    }
+    EXPECT_NEAR(hi, g, 2e-4 * g) << "p " << c.p << " v " << c.v << " c_e " << w.c_e << " c_de "
+                                 << w.c_de << " rho " << w.rho;
+  }
+}
+
+TEST(WeightedRiccati, ClosedFormMatchesLanzonAndHamiltonianOnBothSigns) {
+  // Levels above and below rho (kappa of either sign): the closed form, the iterative route and
+  // the Hamiltonian route agree, the residual computed here vanishes and P is stabilising.
+  std::mt19937_64 rng(0x5eed);
+  std::uniform_real_distribution<double> factor(1.01, 4.0);
+  int below = 0, above = 0;
+  for (const auto& c : seeded_cases(100, 0x4242u)) {
+    const HinfWeights w = random_weights(rng);
+    const double gamma = factor(rng) * gamma_star(c.p, c.v, w);
+    (gamma < w.rho ? below : above) += 1;
+    const HinfResult cf = riccati_closed_form(c.p, c.v, gamma, w);
+    ASSERT_TRUE(cf.feasible) << to_string(cf.status);
+    const Mat2 A = error_model_a(c.p, c.v);
+    Mat2 CtC = Mat2::Zero();
+    CtC(0, 0) = w.c_e * w.c_e;
+    CtC(1, 1) = w.c_de * w.c_de;
+    EXPECT_LT(independent_residual(A, kB, kB / w.rho, CtC, gamma, cf.P), 1e-10);
+    const double kappa = 1 / (gamma * gamma) - 1 / (w.rho * w.rho);
+    EXPECT_LT(max_real_eigenvalue(A + kappa * kB * kB.transpose() * cf.P), 0.0);
+    EXPECT_GT(min_eigenvalue(cf.P), 0.0);
+    EXPECT_LT((cf.K - (-kB.transpose() * cf.P / (w.rho * w.rho))).norm(), 1e-12 * cf.K.norm());
+    const HinfResult it = solve_hinf_riccati(c.p, c.v, gamma, w);
+    const HinfResult ham = solve_hinf_hamiltonian(c.p, c.v, gamma, w);
+    if (it.feasible) {
+      EXPECT_LT((it.P - cf.P).norm(), 1e-6 * cf.P.norm()) << c.p << " " << c.v;
+      EXPECT_LT((it.K - cf.K).norm(), 1e-6 * cf.K.norm());
+    }
+    ASSERT_TRUE(ham.feasible) << to_string(ham.status);
+    EXPECT_LT((ham.P - cf.P).norm(), 1e-6 * cf.P.norm()) << c.p << " " << c.v;
+    EXPECT_LT((ham.K - cf.K).norm(), 1e-6 * cf.K.norm());
+    // The design meets its level: the closed loop's weighted norm (sweep) is below gamma.
+    EXPECT_LE(closed_loop_hinf_norm(c.p, c.v, cf.K, w), gamma * (1 + 1e-6));
+  }
+  EXPECT_GT(below, 10);
+  EXPECT_GT(above, 10);
+}
+
+TEST(WeightedRiccati, IterativeRouteConvergesAtTheDefaultWeights) {
+  const HinfWeights w{.c_e = 1000.0, .c_de = 1.0, .rho = 1.0};
+  for (const double f : {1.01, 1.05, 2.0, 5.0}) {
+    const double gamma = f * gamma_star(225.0, 30.0, w);
+    const HinfResult it = solve_hinf_riccati(225.0, 30.0, gamma, w);
+    const HinfResult cf = riccati_closed_form(225.0, 30.0, gamma, w);
+    ASSERT_TRUE(it.feasible) << f << ": " << to_string(it.status);
+    EXPECT_LT((it.P - cf.P).norm(), 1e-8 * cf.P.norm()) << f;
+  }
+  // The worked point of DESIGN.md 10.1: K ~ [-1860, -59] at (225, 30), gamma = 1.05 gamma*.
+  const HinfResult d = kleinman_design(225.0, 30.0, 1.05, w);
+  EXPECT_NEAR(d.K(0), -1860.3, 0.5);
+  EXPECT_NEAR(d.K(1), -59.27, 0.05);
+}
+
+TEST(WeightedRiccati, ClosedFormIsInfeasibleAtAndBelowGammaStar) {
+  std::mt19937_64 rng(0xbad);
+  for (const auto& c : seeded_cases(40, 0x99u)) {
+    const HinfWeights w = random_weights(rng);
+    const double g = gamma_star(c.p, c.v, w);
+    EXPECT_FALSE(riccati_closed_form(c.p, c.v, 0.999 * g, w).feasible) << c.p << " " << c.v;
+    EXPECT_FALSE(riccati_closed_form(c.p, c.v, 0.5 * g, w).feasible);
+  }
+  EXPECT_EQ(riccati_closed_form(1.0, 1.0, std::nan(""), HinfWeights{}).status,
+            RiccatiStatus::kBadInput);
+  EXPECT_EQ(riccati_closed_form(1.0, 1.0, 1.0, HinfWeights{.rho = 0.0}).status,
+            RiccatiStatus::kBadInput);
+}
+
+// ---------------------------------------------------------------------------------------------
 // No heap allocation
 
 TEST(RiccatiAllocation, SolversDoNotAllocate) {
@@ -413,6 +566,10 @@ TEST(RiccatiAllocation, SolversDoNotAllocate) {
     sink = sink + lmi_feasible_seed(d).X(0, 0);
     sink = sink + closed_loop_hinf_norm(10.0, 3.0, d.K, SweepOptions{.points = 500});
     sink = sink + gamma_star(10.0, 3.0);
+    const HinfWeights w{.c_e = 1000.0, .c_de = 1.0, .rho = 1.0};
+    sink = sink + riccati_closed_form(225.0, 30.0, 0.99, w).P(0, 0);
+    sink = sink + solve_hinf_riccati(225.0, 30.0, 0.99, w).P(0, 0);
+    sink = sink + gamma_star(225.0, 30.0, w);
   };
   run_all();
   g_allocs.store(0);

@@ -93,12 +93,26 @@ void expect_identical_to_harness(const Recording& rec, const std::vector<std::st
     ++compared;
   }
   EXPECT_EQ(compared, rec.commands.size());
+  // The summaries agree too, to the last bit (the share comes from the same histogram).
+  const auto h = sim.summary();
+  if (rec.summary.contains("ee_error_rms_m")) {
+    EXPECT_EQ(rec.summary["ee_error_rms_m"].get<double>(), h.ee_error_rms_m);
+  }
+  if (rec.summary.contains("hinf_torque_share")) {
+    EXPECT_EQ(rec.summary["hinf_torque_share"]["p50"].get<double>(), h.hinf_share_p50);
+    EXPECT_EQ(rec.summary["hinf_torque_share"]["max"].get<double>(), h.hinf_share_max);
+  }
 }
 
 }  // namespace
 
+// With seeded noise and a sinusoid on every channel (the harness and uvms-plant must seed the
+// disturbance generator the same way).
 TEST(ClosedLoop, LockstepOverDdsIsBitIdenticalToTheInProcessHarnessAndRepeats) {
-  const std::vector<std::string> sets{"duration_s=2"};
+  const std::vector<std::string> sets{
+      "duration_s=2", "disturbance.noise_std=[5, 5, 5, 2, 2, 2, 1, 1, 1, 1, 1, 1]",
+      "disturbance.sine_amplitude=[20, 20, 20, 5, 5, 5, 2, 2, 2, 2, 2, 2]",
+      "disturbance.sine_frequency_hz=0.5"};
   const Recording a = run_dds(sets, "closed-loop-a");
   ASSERT_EQ(a.compose_exit, 0);
   EXPECT_EQ(a.summary.value("deterministic", false), true);

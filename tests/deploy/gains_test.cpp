@@ -51,7 +51,7 @@ TEST(Gains, BadMessagesAreRejectedAndCountedAGoodOneSwitchesAfterTheDelay) {
   ud::Writer<uvms::Gains> w(p, ud::topics::kGains);
   ud::Reader<uvms::Command> commands(p, ud::topics::kCommand,
                                      ud::topics::kCommand.reader_all_profile);
-  const auto good = uvms::control::default_gains(uvms::config::GainsSection{});
+  const auto good = uvms::control::default_gains(uvms::config::GainsSection{}, {});
   auto nan = good;
   nan.v(3) = std::nan("");
   auto zero_p = good;

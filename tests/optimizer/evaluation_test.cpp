@@ -199,26 +199,104 @@ TEST(SampledLoop, SpectralRadiusIsTheGrowthRateOfTheZeroOrderHoldLoop) {
   }
 }
 
-TEST(Evaluator, SeedIsFeasibleAtTheGraspStartAndAtTwoSeconds) {
-  const auto s = grasp(gain_sets());
-  const auto truth = uvms::model::load_model_params(s);
-  const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
-  Evaluator ev(nominal, s);
-  for (std::uint64_t k : {0ull, 2000ull}) {
-    ev.prepare(harness_snapshot(s, k));
-    const auto r = ev.evaluate(ev.seed().data());
-    EXPECT_TRUE(r.feasible) << "k " << k << ": lmi " << r.lmi_excess << " torque "
-                            << r.torque_excess << " stability " << r.stability_excess
-                            << " (rho " << r.spectral_radius_max << ") observer "
-                            << r.observer_excess;
-    EXPECT_LT(r.cost, 1.0);
-    EXPECT_NEAR(std::sqrt(r.gamma2), uvms::control::default_gains(s.gains).gamma,
-                0.01 * std::sqrt(r.gamma2));
-    std::printf("k %llu: seed gamma %.4g, torque ratio %.3g, rho %.6f, lambda min %.3g max %.3g\n",
-                static_cast<unsigned long long>(k), std::sqrt(r.gamma2), r.torque_ratio_max,
-                r.spectral_radius_max, ev.bandwidth().lambda.minCoeff(),
-                ev.bandwidth().lambda.maxCoeff());
+// Brute-force sup over s = w^2 >= 0 of the weighted open loop a(s), independent of the library.
+double brute_force_F(double p, double v, const uvms::control::HinfWeights& w) {
+  auto a = [&](double s) {
+    return (w.c_e * w.c_e + w.c_de * w.c_de * s) / ((p - s) * (p - s) + v * v * s);
+  };
+  double best = a(0.0);
+  for (int i = 0; i < 200000; ++i) best = std::max(best, a(std::exp(-18.0 + 36.0 * i / 199999.0)));
+  return best;
+}
+
+TEST(Evaluator, SeedIsFeasibleAtTheGraspStartAndAtTwoSecondsInBothSpaces) {
+  for (const char* space : {"structured", "direct"}) {
+    const auto s = grasp({std::string("optimizer.parametrization=") + space});
+    const auto truth = uvms::model::load_model_params(s);
+    const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
+    Evaluator ev(nominal, s);
+    EXPECT_EQ(static_cast<int>(ev.seed().size()), ev.dim());
+    // The seed's level: gamma_factor x gamma* of the default (p, v) under the default weights,
+    // gamma*^2 = rho^2 F / (rho^2 + F) with F found by brute force here.
+    const uvms::control::HinfWeights w{.c_e = 1000, .c_de = 1, .rho = 1};
+    const double F = brute_force_F(225, 30, w);
+    const double level = s.gains.gamma_factor * std::sqrt(F / (1 + F));
+    for (std::uint64_t k : {0ull, 2000ull}) {
+      ev.prepare(harness_snapshot(s, k));
+      const auto r = ev.evaluate(ev.seed().data());
+      EXPECT_TRUE(r.feasible) << space << " k " << k << ": lmi " << r.lmi_excess << " torque "
+                              << r.torque_excess << " stability " << r.stability_excess
+                              << " (rho " << r.spectral_radius_max << ") observer "
+                              << r.observer_excess;
+      EXPECT_LT(r.cost, ev.infeasible_offset());
+      // The LMI's gamma of the seed (shrunk inside the boundary) bounds a norm that is at least
+      // gamma*, and stays within 1 % of the design level.
+      EXPECT_GT(std::sqrt(r.gamma2), level / s.gains.gamma_factor) << space;
+      EXPECT_LT(std::sqrt(r.gamma2), level * 1.01) << space;
+      std::printf("%s k %llu: seed gamma %.6g (level %.6g), torque ratio %.3g, rho %.6f\n", space,
+                  static_cast<unsigned long long>(k), std::sqrt(r.gamma2), level,
+                  r.torque_ratio_max, r.spectral_radius_max);
+    }
   }
+}
+
+TEST(Structured, EveryCandidateIsLmiFeasibleAndMeetsItsLevel) {
+  // Random (p, v, s, weights): the structured design is LMI-feasible, its LMI gamma lies
+  // between gamma* and 1.01 s gamma*, the sweep norm of its closed loop is below the LMI gamma,
+  // and the level factor is recovered from K.
+  std::mt19937_64 rng(11);
+  for (int n = 0; n < 500; ++n) {
+    const double p = std::exp(uniform(rng, std::log(0.1), std::log(400.0)));
+    const double v = std::exp(uniform(rng, std::log(0.1), std::log(100.0)));
+    const double sf = std::exp(uniform(rng, std::log(uvms::opt::kMinLevelFactor), std::log(10.0)));
+    const uvms::control::HinfWeights w{.c_e = std::exp(uniform(rng, std::log(0.1), std::log(3000.0))),
+                                       .c_de = std::exp(uniform(rng, std::log(0.01), std::log(30.0))),
+                                       .rho = std::exp(uniform(rng, std::log(0.1), std::log(10.0)))};
+    const auto d = uvms::opt::structured_design(p, v, sf, w);
+    ASSERT_TRUE(d.valid) << p << " " << v << " " << sf;
+    double ex = 0, k1 = 0, k2 = 0;
+    const double g2 = uvms::opt::dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, w, &ex, &k1, &k2);
+    ASSERT_EQ(ex, 0.0) << p << " " << v << " " << sf;
+    const double level = sf * uvms::control::gamma_star(p, v, w);
+    EXPECT_GE(std::sqrt(g2), level / sf * (1 - 1e-9));
+    EXPECT_LT(std::sqrt(g2), level * 1.01);
+    const double norm = uvms::control::closed_loop_hinf_norm(p, v, Eigen::RowVector2d(k1, k2), w);
+    EXPECT_LE(norm, std::sqrt(g2) * (1 + 1e-6));
+    const auto cf = uvms::control::riccati_closed_form(p, v, level, w);
+    ASSERT_TRUE(cf.feasible);
+    EXPECT_NEAR(k1, cf.K(0), 1e-9 * (1 + std::abs(cf.K(0))));
+    EXPECT_NEAR(k2, cf.K(1), 1e-9 * (1 + std::abs(cf.K(1))));
+    EXPECT_NEAR(uvms::opt::level_factor_of(p, v, k1, k2, w), sf, 1e-5 * sf);
+  }
+}
+
+TEST(DofGamma, WeightedLmiIsSoundOnSeededCandidates) {
+  // The weighted (19): perturbed Riccati designs under random weights; a feasible candidate's
+  // gamma bounds the sweep norm of w -> [c_e e; c_de de; rho u].
+  std::mt19937_64 rng(17);
+  int checked = 0;
+  for (int n = 0; n < 5000 && checked < 500; ++n) {
+    const double p = std::exp(uniform(rng, std::log(0.1), std::log(400.0)));
+    const double v = std::exp(uniform(rng, std::log(0.1), std::log(100.0)));
+    const uvms::control::HinfWeights w{.c_e = std::exp(uniform(rng, std::log(0.1), std::log(3000.0))),
+                                       .c_de = std::exp(uniform(rng, std::log(0.01), std::log(30.0))),
+                                       .rho = std::exp(uniform(rng, std::log(0.1), std::log(10.0)))};
+    const auto d = uvms::opt::structured_design(p, v, uniform(rng, 1.01, 3.0), w,
+                                                uniform(rng, 1e-3, 0.3));
+    if (!d.valid) continue;
+    const double s = uniform(rng, 0.0, 0.05);
+    const double x11 = d.x11 * (1 + s * uniform(rng, -1, 1));
+    const double x22 = d.x22 * (1 + s * uniform(rng, -1, 1));
+    const double x12 = d.x12 * (1 + s * uniform(rng, -1, 1));
+    const double w1 = d.w1 * (1 + s * uniform(rng, -1, 1)), w2 = d.w2 * (1 + s * uniform(rng, -1, 1));
+    double ex, k1, k2;
+    const double g2 = uvms::opt::dof_gamma2_x(p, v, x11, x12, x22, w1, w2, w, &ex, &k1, &k2);
+    if (ex != 0) continue;
+    const double norm = uvms::control::closed_loop_hinf_norm(p, v, Eigen::RowVector2d(k1, k2), w);
+    ASSERT_LE(norm, std::sqrt(g2) * (1 + 1e-6)) << "p " << p << " v " << v;
+    ++checked;
+  }
+  EXPECT_GE(checked, 400);
 }
 
 TEST(Evaluator, TorqueAtTheHorizonStartIsTheControllersOwnLaw) {
@@ -234,8 +312,8 @@ TEST(Evaluator, TorqueAtTheHorizonStartIsTheControllersOwnLaw) {
     std::vector<double> x = ev.seed();
     std::mt19937_64 rng(3);
     for (int i = 0; i < 12; ++i) {  // other CTC gains than the defaults
-      x[static_cast<std::size_t>(kPerDof * i)] *= uniform(rng, 0.5, 1.5);
-      x[static_cast<std::size_t>(kPerDof * i + 1)] *= uniform(rng, 0.5, 1.5);
+      x[static_cast<std::size_t>(ev.per_dof() * i)] *= uniform(rng, 0.5, 1.5);
+      x[static_cast<std::size_t>(ev.per_dof() * i + 1)] *= uniform(rng, 0.5, 1.5);
     }
     const auto r = ev.evaluate(x.data());
     uvms::control::ControlLaw cl(nominal, s.controller.law, s.controller, s.plant);
@@ -249,49 +327,87 @@ TEST(Evaluator, TorqueAtTheHorizonStartIsTheControllersOwnLaw) {
 }
 
 TEST(Evaluator, GradedViolationAndFeasibleBeatsInfeasible) {
-  const auto s = grasp();
+  const auto s = grasp({"optimizer.parametrization=direct"});
   const auto truth = uvms::model::load_model_params(s);
   const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
   Evaluator ev(nominal, s);
   ev.prepare(harness_snapshot(s, 0));
   std::vector<double> x = ev.seed();
   const double c0 = ev.cost(x.data());
-  // Break the LMI of DOF 3 by flipping the sign of W: infeasible, cost > 1, graded.
+  EXPECT_LT(c0, ev.infeasible_offset());
+  // Break the LMI of DOF 3 by flipping the sign of W: infeasible, above the offset, graded.
   x[3 * kPerDof + 5] = -x[3 * kPerDof + 5] - 1;
   const auto r1 = ev.evaluate(x.data());
   EXPECT_FALSE(r1.feasible);
   EXPECT_GT(r1.lmi_excess, 0);
-  EXPECT_GT(r1.cost, 1.0);
-  EXPECT_GT(r1.cost, c0);
+  EXPECT_GT(r1.cost, ev.infeasible_offset());
   x[3 * kPerDof + 5] -= 10;  // further away: more violation
   EXPECT_GT(ev.cost(x.data()), r1.cost);
-  // u = 0 law: gamma^2 = F(p, v), whatever X and W.
-  const auto s2 = grasp({"controller.law=ctc"});
+  // u = 0 law: gamma^2 = F_w(p, v) whatever X and W, F found by brute force here.
+  const auto s2 = grasp({"controller.law=ctc", "optimizer.parametrization=direct"});
   Evaluator ev2(nominal, s2);
   ev2.prepare(harness_snapshot(s2, 0));
-  const auto r2 = ev2.evaluate(x.data());
-  double f = 0;
-  for (int i = 0; i < 12; ++i) {
-    f = std::max(f, uvms::control::open_loop_hinf_norm_sq(x[static_cast<std::size_t>(kPerDof * i)],
-                                                          x[static_cast<std::size_t>(kPerDof * i + 1)]));
+  std::vector<double> y = ev2.seed();
+  y[0] = 40.0;  // another (p, v) on DOF 0 that sets the max
+  y[1] = 3.0;
+  const auto r2 = ev2.evaluate(y.data());
+  const double f = brute_force_F(40.0, 3.0, {.c_e = 1000, .c_de = 1, .rho = 1});
+  EXPECT_NEAR(r2.gamma2, f, 1e-6 * f);
+}
+
+TEST(Evaluator, FeasibleCostsStayBelowTheOffsetForAnyWeights) {
+  // Random custom weights, random structured candidates and random direct perturbations: every
+  // feasible cost is below the offset, every infeasible one above it.
+  std::mt19937_64 rng(23);
+  for (int trial = 0; trial < 6; ++trial) {
+    auto num = [](double x) { return std::to_string(x); };
+    const double ce = std::exp(uniform(rng, std::log(0.5), std::log(3000.0)));
+    const double rho = std::exp(uniform(rng, std::log(0.2), std::log(5.0)));
+    for (const char* space : {"structured", "direct"}) {
+      const auto s = grasp({std::string("optimizer.parametrization=") + space, "hinf.weights=custom",
+                            "hinf.vehicle.c_e=" + num(ce), "hinf.arm.c_e=" + num(ce / 3),
+                            "hinf.vehicle.rho=" + num(rho), "hinf.arm.rho=" + num(2 * rho)});
+      const auto truth = uvms::model::load_model_params(s);
+      const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
+      Evaluator ev(nominal, s);
+      ev.prepare(harness_snapshot(s, 0));
+      int feasible = 0, infeasible = 0;
+      for (int n = 0; n < 300; ++n) {
+        std::vector<double> x = ev.seed();
+        for (std::size_t d = 0; d < x.size(); ++d) {
+          const double lo = ev.bounds().lo[d], hi = ev.bounds().hi[d];
+          x[d] = std::clamp(x[d] * std::exp(uniform(rng, -1.0, 1.0) * (n % 3) * 0.5), lo, hi);
+        }
+        const auto r = ev.evaluate(x.data());
+        (r.feasible ? feasible : infeasible) += 1;
+        if (r.feasible) {
+          EXPECT_LT(r.cost, ev.infeasible_offset()) << space;
+        } else {
+          EXPECT_GT(r.cost, ev.infeasible_offset()) << space;
+        }
+      }
+      EXPECT_GT(feasible, 0) << space;
+      EXPECT_GT(infeasible, 0) << space;
+    }
   }
-  EXPECT_DOUBLE_EQ(r2.gamma2, f);
 }
 
 TEST(Evaluator, EvaluationAllocatesNothing) {
   if (!UVMS_TEST_COUNT_MALLOC) GTEST_SKIP() << "allocation counting needs glibc without sanitizers";
-  const auto s = grasp();
-  const auto truth = uvms::model::load_model_params(s);
-  const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
-  Evaluator ev(nominal, s);
-  const Snapshot snap = harness_snapshot(s, 100);
-  std::vector<double> x = ev.seed();
-  g_allocs = 0;
-  g_count_allocs = true;
-  ev.prepare(snap);
-  double sum = 0;
-  for (int i = 0; i < 100; ++i) sum += ev.cost(x.data());
-  g_count_allocs = false;
-  EXPECT_EQ(g_allocs.load(), 0);
-  EXPECT_TRUE(std::isfinite(sum));
+  for (const char* space : {"structured", "direct"}) {
+    const auto s = grasp({std::string("optimizer.parametrization=") + space});
+    const auto truth = uvms::model::load_model_params(s);
+    const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
+    Evaluator ev(nominal, s);
+    const Snapshot snap = harness_snapshot(s, 100);
+    std::vector<double> x = ev.seed();
+    g_allocs = 0;
+    g_count_allocs = true;
+    ev.prepare(snap);
+    double sum = 0;
+    for (int i = 0; i < 100; ++i) sum += ev.cost(x.data());
+    g_count_allocs = false;
+    EXPECT_EQ(g_allocs.load(), 0) << space;
+    EXPECT_TRUE(std::isfinite(sum));
+  }
 }

@@ -29,21 +29,30 @@ struct Fixture {
 }  // namespace
 
 TEST(Kleinman, KeepsTheDefaultCtcGainsAndReachesGammaStarOfThem) {
-  Fixture f;
-  uvms::opt::GainsSolver solver(f.nominal, f.s, 0, uvms::config::OptAlgorithm::kKleinman);
-  const auto sol = solver.solve(harness_snapshot(f.s, 0), 0);
-  ASSERT_TRUE(sol.eval.feasible);
-  const double gs = uvms::control::gamma_star(225, 30);
-  for (int i = 0; i < 12; ++i) {
-    EXPECT_DOUBLE_EQ(sol.gains.p(i), 225);
-    EXPECT_DOUBLE_EQ(sol.gains.v(i), 30);
+  for (const char* space : {"structured", "direct"}) {
+    const auto s = grasp({std::string("optimizer.parametrization=") + space});
+    const auto truth = uvms::model::load_model_params(s);
+    const uvms::model::Model nominal{uvms::model::nominal_params(truth, s)};
+    uvms::opt::GainsSolver solver(nominal, s, 0, uvms::config::OptAlgorithm::kKleinman);
+    const auto sol = solver.solve(harness_snapshot(s, 0), 0);
+    ASSERT_TRUE(sol.eval.feasible) << space;
+    const double gs = uvms::control::gamma_star(225, 30, {.c_e = 1000, .c_de = 1, .rho = 1});
+    for (int i = 0; i < 12; ++i) {
+      EXPECT_DOUBLE_EQ(sol.gains.p(i), 225);
+      EXPECT_DOUBLE_EQ(sol.gains.v(i), 30);
+    }
+    EXPECT_GT(sol.gains.gamma, gs);
+    // Nothing binds at the start: the bisection goes down from the seed's 1.05 gamma*.
+    EXPECT_LT(sol.gains.gamma, 1.01 * gs) << space;
+    EXPECT_LT(sol.eval.cost, sol.gains.seed_cost) << space;
+    EXPECT_LE(sol.evals, 100u);
   }
-  EXPECT_GT(sol.gains.gamma, gs);
-  EXPECT_LT(sol.gains.gamma, 1.01 * gs);  // nothing binds at the start: the bisection goes down
-  EXPECT_LE(sol.evals, 100u);
 }
 
-TEST(Solver, EveryAlgorithmFindsAFeasibleSolutionNoWorseThanTheSeed) {
+// In the structured space every algorithm must move: the seed (s = 1.05 at the default p, v)
+// is far from the optimum, so an algorithm that only evaluated its starts would fail the
+// 1 % improvement; none may beat reference, and wolf_pack (the paper's) must be within 2 % of it.
+TEST(Solver, EveryAlgorithmImprovesOnTheSeedAndNoneBeatsReference) {
   Fixture f;
   const Snapshot snap = harness_snapshot(f.s, 5500);  // after the first disturbance step
   double ref_cost = 0;
@@ -55,18 +64,18 @@ TEST(Solver, EveryAlgorithmFindsAFeasibleSolutionNoWorseThanTheSeed) {
                  uvms::config::OptAlgorithm::kPso, uvms::config::OptAlgorithm::kGa,
                  uvms::config::OptAlgorithm::kAco, uvms::config::OptAlgorithm::kKleinman}) {
     uvms::opt::GainsSolver solver(f.nominal, f.s, 0, a);
-    solver.evaluator().prepare(snap);
-    const double seed_cost = solver.evaluator().cost(solver.evaluator().seed().data());
     const auto t0 = std::chrono::steady_clock::now();
     const auto sol = solver.solve(snap, 0, {}, 20000);
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double seed_cost = sol.gains.seed_cost;
     EXPECT_TRUE(sol.eval.feasible) << solver.algorithm().name();
-    EXPECT_LE(sol.eval.cost, seed_cost) << solver.algorithm().name();
+    EXPECT_LT(sol.eval.cost, 0.99 * seed_cost) << solver.algorithm().name();
     EXPECT_LE(sol.evals, 20000u);
     EXPECT_GE(sol.eval.cost, ref_cost * (1 - 1e-9)) << solver.algorithm().name()
                                                     << " beat reference";
-    std::printf("%-10s cost %.5g (seed %.5g, reference %.5g, ratio %.3f) evals %llu, %.1f ms\n",
+    if (a == uvms::config::OptAlgorithm::kWolfPack) EXPECT_LT(sol.eval.cost, 1.02 * ref_cost);
+    std::printf("%-10s cost %.6g (seed %.6g, reference %.6g, ratio %.4f) evals %llu, %.1f ms\n",
                 solver.algorithm().name().c_str(), sol.eval.cost, seed_cost, ref_cost,
                 sol.eval.cost / ref_cost, static_cast<unsigned long long>(sol.evals), ms);
   }
