@@ -16,7 +16,7 @@ KEYS = [
     ("ee_error_final_m", "m"), ("ee_error_max_m", "m"), ("tau_max_abs", "N, N m"),
     ("tau_limit_violations", ""), ("saturated_steps", ""), ("hinf_torque_share", ""), ("degraded_steps", ""),
     ("deadline_misses", ""), ("gains_updates", ""), ("gamma", ""),
-    ("optimizer_solve_ms", "ms"), ("optimizer_evals", ""), ("optimizer_solves", ""), ("estimate_error_rms", "N, N m"),
+    ("optimizer_solve_ms", "ms"), ("optimizer_evals", ""), ("optimizer_solves", ""), ("optimizer_below_seed", ""), ("estimate_error_rms", "N, N m"),
     ("loop_latency_us", "us"),
 ]
 

@@ -195,6 +195,29 @@ Run timed_solve(GainsSolver& g, const config::Scenario& s, const Snapshot& snap,
   return r;
 }
 
+// How far x's gains are from the reference's on the DOFs that set the reference's cost (its
+// gamma_i^2 within 1 % of the max): the largest relative difference of p_i and of v_i.
+struct GainsDev {
+  double p = 0, v = 0;
+  int binding = 0;  // DOFs that set the cost
+};
+GainsDev gains_dev(Evaluator& ev, const Snapshot& snap, const std::vector<double>& x,
+                   const std::vector<double>& ref) {
+  GainsDev d;
+  if (x.size() != ref.size() || x.empty()) return d;
+  ev.prepare(snap);
+  const Evaluation er = ev.evaluate(ref.data());
+  const int n = ev.per_dof();
+  for (int i = 0; i < kDof; ++i) {
+    if (!(er.gamma2_dof(i) >= 0.99 * er.gamma2)) continue;
+    ++d.binding;
+    const auto k = static_cast<std::size_t>(n * i);
+    d.p = std::max(d.p, std::abs(x[k] - ref[k]) / ref[k]);
+    d.v = std::max(d.v, std::abs(x[k + 1] - ref[k + 1]) / ref[k + 1]);
+  }
+  return d;
+}
+
 // First trace point at or below level (nullopt if never).
 std::optional<TimedPoint> reach(const std::vector<TimedPoint>& trace, double level) {
   for (const auto& p : trace) {
@@ -469,6 +492,8 @@ int run_compare(const CompareArgs& args) {
               std::find(algos.begin(), algos.end(), OptAlgorithm::kReference),
               std::find(algos.begin(), algos.end(), OptAlgorithm::kReference) + 1);
   std::vector<double> ref_cost(ns, std::numeric_limits<double>::infinity());
+  std::vector<std::vector<double>> ref_x(ns);
+  Evaluator dev_eval(models.nominal, s);  // for the gains deviations
 
   struct Rec {
     OptAlgorithm algo;
@@ -484,7 +509,11 @@ int run_compare(const CompareArgs& args) {
   auto record_json = [&](const Rec& r) {
     const double ref = ref_cost[r.snap];
     const auto hit = reach(r.run.trace, (1 + kWithin) * ref);
+    const GainsDev dev = gains_dev(dev_eval, snaps[r.snap], r.run.x, ref_x[r.snap]);
     Json j{{"algorithm", std::string(config::enum_name(r.algo))},
+           {"gains_dev_p", dev.p},
+           {"gains_dev_v", dev.v},
+           {"binding_dofs", dev.binding},
            {"snapshot", r.snap},
            {"repeat", r.repeat},
            {"cost", num(r.run.cost)},
@@ -507,14 +536,18 @@ int run_compare(const CompareArgs& args) {
       for (std::uint64_t rep = 0; rep < repeats; ++rep) {
         GainsSolver g(models.nominal, s, 0, a);  // fresh: cold, no warm start
         Rec r{a, i, rep, timed_solve(g, s, snaps[i], rep, nullptr, budget)};
-        if (a == OptAlgorithm::kReference) ref_cost[i] = std::min(ref_cost[i], r.run.cost);
+        if (a == OptAlgorithm::kReference && r.run.cost < ref_cost[i]) {
+          ref_cost[i] = r.run.cost;
+          ref_x[i] = r.run.x;
+        }
         mine.push_back(std::move(r));
       }
     }
     std::vector<double> ratios, to2, ms, evals;
-    std::size_t feasible = 0, reached = 0;
+    std::size_t feasible = 0, reached = 0, gains_close = 0;
     for (const auto& r : mine) {
       const Json j = record_json(r);
+      gains_close += j["gains_dev_p"].get<double>() <= 0.1 && j["gains_dev_v"].get<double>() <= 0.1;
       ratios.push_back(r.run.cost / ref_cost[r.snap]);
       ms.push_back(r.run.ms);
       evals.push_back(static_cast<double>(r.run.evals));
@@ -535,6 +568,7 @@ int run_compare(const CompareArgs& args) {
              {"worst_ratio", num(*std::max_element(ratios.begin(), ratios.end()))},
              {"median_evals_to_2pct", num(med_to2)},
              {"within_2pct_fraction", static_cast<double>(reached) / n},
+             {"gains_within_10pct_fraction", static_cast<double>(gains_close) / n},
              {"median_ms", num(median(ms))},
              {"median_evals", num(median(evals))},
              {"feasible_fraction", static_cast<double>(feasible) / n}};
@@ -542,10 +576,10 @@ int run_compare(const CompareArgs& args) {
     ++done_algos;
     if (!args.quiet) {
       std::printf("  [%zu/%zu] %-9s %zu solves: median ratio %.4g, within 2 %% on %zu/%zu, "
-                  "median %.1f ms per solve (%.1f s)\n",
+                  "gains within 10 %% on %zu/%zu, median %.1f ms per solve (%.1f s)\n",
                   done_algos, algos.size(), std::string(config::enum_name(a)).c_str(),
-                  mine.size(), median(ratios), reached, mine.size(), median(ms),
-                  ms_since(t_algo) * 1e-3);
+                  mine.size(), median(ratios), reached, mine.size(), gains_close, mine.size(),
+                  median(ms), ms_since(t_algo) * 1e-3);
       std::fflush(stdout);
     }
     for (auto& r : mine) recs.push_back(std::move(r));
@@ -621,14 +655,43 @@ int run_compare(const CompareArgs& args) {
   }
 
   // compare.json.
+  // Per snapshot: the reference's cost and gains (where the optimum moves along the path).
   Json jsnaps = Json::array();
+  if (!args.quiet) {
+    std::printf("reference per snapshot: t_s, cost, p (min..max), v (min..max), binding DOFs, "
+                "torque ratio max\n");
+  }
   for (std::size_t i = 0; i < ns; ++i) {
+    Json gains = nullptr;
+    if (!ref_x[i].empty()) {
+      dev_eval.prepare(snaps[i]);
+      const Evaluation e = dev_eval.evaluate(ref_x[i].data());
+      const control::GainSet g = dev_eval.gains(ref_x[i].data());
+      int binding = 0;
+      for (int d = 0; d < kDof; ++d) binding += e.gamma2_dof(d) >= 0.99 * e.gamma2;
+      Json k1 = Json::array(), k2 = Json::array(), p = Json::array(), v = Json::array();
+      for (int d = 0; d < kDof; ++d) {
+        p.push_back(g.p(d));
+        v.push_back(g.v(d));
+        k1.push_back(g.K(d, 0));
+        k2.push_back(g.K(d, 1));
+      }
+      gains = Json{{"p", p}, {"v", v}, {"K_e", k1}, {"K_de", k2}, {"binding_dofs", binding},
+                   {"torque_ratio_max", e.torque_ratio_max},
+                   {"spectral_radius_max", e.spectral_radius_max}};
+      if (!args.quiet) {
+        std::printf("  %6.2f  %.6g  p %.4g..%.4g  v %.4g..%.4g  %2d  %.3f\n",
+                    static_cast<double>(snaps[i].t_ns) / 1e9, ref_cost[i], g.p.minCoeff(),
+                    g.p.maxCoeff(), g.v.minCoeff(), g.v.maxCoeff(), binding, e.torque_ratio_max);
+      }
+    }
     jsnaps.push_back(Json{{"index", i},
                           {"t_s", static_cast<double>(snaps[i].t_ns) / 1e9},
                           {"state_seq", snaps[i].state_seq},
                           {"kind", plan[i].kind},
                           {"step_t_s", num(plan[i].step_t_s)},
-                          {"reference_cost", num(ref_cost[i])}});
+                          {"reference_cost", num(ref_cost[i])},
+                          {"reference_gains", gains}});
   }
   Json jsum = Json::object();
   Json order = Json::array();

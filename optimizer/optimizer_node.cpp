@@ -239,6 +239,7 @@ class OptimizerNode {
     last_period_ = n;
     ++solves_;
     feasible_ += sol.eval.feasible ? 1 : 0;
+    below_seed_ += sol.gains.cost < sol.gains.seed_cost ? 1 : 0;
     solve_ms_.push_back(ms);
     evals_.push_back(static_cast<double>(sol.evals));
     gammas_.push_back(sol.gains.gamma);
@@ -252,6 +253,7 @@ class OptimizerNode {
     m["algorithm"] = std::string(uvms::config::enum_name(s_.optimizer.algorithm));
     m["solves"] = solves_;
     m["feasible_solves"] = feasible_;
+    m["below_seed_solves"] = below_seed_;
     m["migrants_used"] = migrations_;
     m["late_migrations"] = late_migrations_;
     m["solve_ms"] = {{"p50", percentile(solve_ms_, 0.5)}, {"p99", percentile(solve_ms_, 0.99)},
@@ -266,6 +268,9 @@ class OptimizerNode {
                                    {"p99", percentile(solve_ms_, 0.99)}};
       sum["optimizer_evals"] = {{"p50", percentile(evals_, 0.5)}};
       sum["optimizer_solves"] = solves_;
+      // Solves whose cost beat the feasible seed's on the same snapshot (this instance's).
+      sum["optimizer_below_seed"] =
+          solves_ == 0 ? 0.0 : static_cast<double>(below_seed_) / static_cast<double>(solves_);
     }
   }
 
@@ -288,7 +293,7 @@ class OptimizerNode {
   uvms::Gains msg_;
   bool solved_any_ = false;
   std::uint64_t last_solved_ = 0, last_period_ = 0;
-  std::uint64_t solves_ = 0, feasible_ = 0, migrations_ = 0, late_migrations_ = 0;
+  std::uint64_t solves_ = 0, feasible_ = 0, below_seed_ = 0, migrations_ = 0, late_migrations_ = 0;
   std::vector<double> solve_ms_, evals_, gammas_;
 };
 

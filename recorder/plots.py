@@ -13,7 +13,11 @@ to at most --max-points rows per line; the columns state_seq and decim_step say 
   vehicle_forces.png        tau_applied body forces (N) and moments (N m), eq. 39 limits (Fig. 14)
   joint_torques.png         tau_applied joint torques (N m), eq. 39 limits (Fig. 14)
   disturbance_estimate.png  lumped disturbance (truth) against the NDO estimate, all 12 DOFs
-  gains.png                 gamma of every gains message and the gains p, v, lambda in use
+  gains.png                 gamma of every gains message, the gains p, v, lambda in use and
+                            each message's cost against its seed_cost
+  gains_k.png               per group (vehicle, joints) the gains in use p, v and the H-infinity
+                            K = W X^-1 (K_e, K_de), beside the eq. 39 torque margin
+                            min_i 1 - |tau_applied_i| / tau_max_i
 
 The time axis is the state's simulated time t_ns / 1e9; the other topics are joined to the
 state by state_seq. Only uvms_state.csv is required: a missing optional topic (reference,
@@ -554,80 +558,132 @@ def fig_disturbance(run, out):
     out.save(fig, name, header, cols, "%d points%s" % (len(idx), " (partial)" if missing else ""))
 
 
-def fig_gains(run, out):
+def load_gains(run, names):
+    """uvms_gains.csv of this vehicle in snapshot-time order: (g, rows, t). g holds seq,
+    state_seq, t_ns, names, instance (0 if the file has none) and whichever of feasible, cost,
+    seed_cost the file has (older recordings lack seed_cost); rows is 0 if there is no message."""
     import numpy as np
-    plt = out.plt
-    name = "gains"
-    title = "Optimiser gains: gamma of every solution and the CTC / NDO gains in use"
-    keys = ["t_s", "instance", "seq", "state_seq", "feasible", "gamma", "cost",
-            "t_in_use_s", "t_in_use_end_s"]
-    header = keys + ["p_%s_per_s2" % k for k in DOF_KEYS] + \
-        ["v_%s_per_s" % k for k in DOF_KEYS] + ["lambda_%s_per_s" % k for k in DOF_KEYS] + \
-        ["decim_step"]
     topic = open_topic(run.csv_dir, "gains")
-    rows = 0
-    if topic is not None and len(topic.columns):
-        names = ["seq", "state_seq", "t_ns", "gamma"] + arr("p", 12) + arr("v", 12) + \
-            arr("lambda", 12)
-        optional = [n for n in ("instance", "feasible", "cost") if topic.has(n)]
-        g, rows = load_topic(topic, names + optional, run.vehicle)
-    if topic is None or rows == 0:
-        text = "no optimiser gains in this recording"
-        out.save(no_data(plt, title, text), name, header, [], text)
-        return
-    inst = g["instance"] if "instance" in g else np.zeros(rows)
-    feas = g["feasible"] if "feasible" in g else np.full(rows, np.nan)
-    cost = g["cost"] if "cost" in g else np.full(rows, np.nan)
+    if topic is None or not len(topic.columns):
+        return None, 0, None
+    optional = [n for n in ("instance", "feasible", "cost", "seed_cost") if topic.has(n)]
+    g, rows = load_topic(topic, ["seq", "state_seq", "t_ns"] + names + optional, run.vehicle)
+    if rows == 0:
+        return None, 0, None
+    if "instance" not in g:
+        g["instance"] = np.zeros(rows)
     # The snapshot's simulated time; state_seq through the state table where t_ns is unset.
     t = g["t_ns"] * 1e-9
     unset = ~(g["t_ns"] > 0)
     if unset.any():
         t[unset] = run.time_of_seq(g["state_seq"][unset])
     order = np.argsort(t, kind="stable")
-    g = {k: v[order] for k, v in g.items()}
-    t, inst, feas, cost = t[order], inst[order], feas[order], cost[order]
-    # The gains in use: command (gains_instance, gains_seq) at each state.
-    t_use = np.full(rows, np.nan)
-    t_use_end = np.full(rows, np.nan)
-    use_note = ""
-    cmd_topic = open_topic(run.csv_dir, "command")
-    defaults_until = None
-    if cmd_topic is None:
-        use_note = "in use unknown (no uvms_command.csv): gains drawn from their snapshot time"
-    else:
-        cnames = ["gains_seq"] + (["gains_instance"] if cmd_topic.has("gains_instance") else [])
-        cmd, why = run.joined("command", cnames)
+    return {k: v[order] for k, v in g.items()}, rows, t[order]
+
+
+class InUse:
+    """Which gains messages the controller used, from the command's (gains_instance, gains_seq).
+    Per message: first and last state time in use (t_use, t_use_end; nan: never). Per state:
+    at_state, the message row in use (-1 unknown, -2 the scenario's defaults). defaults_until:
+    end of the last stretch on defaults (None: none). note: why in-use is unknown ("" if known);
+    without a command the gains at a state are the latest message by snapshot time."""
+
+    def __init__(self, run, g, rows, t):
+        import numpy as np
+        inst = g["instance"]
+        self.t_use = np.full(rows, np.nan)
+        self.t_use_end = np.full(rows, np.nan)
+        self.at_state = np.full(run.n, -1, dtype=int)
+        self.defaults_until = None
+        self.note = ""
+        cmd, why = None, "no uvms_command.csv"
+        cmd_topic = open_topic(run.csv_dir, "command")
+        if cmd_topic is not None:
+            cnames = ["gains_seq"] + (["gains_instance"] if cmd_topic.has("gains_instance")
+                                      else [])
+            cmd, why = run.joined("command", cnames)
         if cmd is None:
-            use_note = "in use unknown (%s): gains drawn from their snapshot time" % why
-        else:
-            cseq = cmd["gains_seq"]
-            cinst = cmd.get("gains_instance", np.zeros(run.n))
-            have = np.isfinite(cseq)
-            lookup = {}
-            for r in range(rows):
-                lookup[(inst[r], g["seq"][r])] = r  # the last message of that (instance, seq)
-            tt, cs, ci = run.t[have], cseq[have], cinst[have]
-            if len(tt):
-                change = np.flatnonzero(np.r_[True, (np.diff(cs) != 0) | (np.diff(ci) != 0)])
-                ends = np.r_[change[1:] - 1, len(tt) - 1]
-                for a, b in zip(change, ends):
-                    if cs[a] == 0:
-                        defaults_until = tt[b] if defaults_until is None else max(
-                            defaults_until, tt[b])
-                        continue
-                    r = lookup.get((ci[a], cs[a]))
-                    if r is None:
-                        continue
-                    if not np.isfinite(t_use[r]):
-                        t_use[r] = tt[a]
-                    t_use_end[r] = tt[b]
-            if not np.isfinite(t_use).any():
-                use_note = "the controller used none of these gains (command gains_seq)"
+            self.note = "in use unknown (%s): gains drawn from their snapshot time" % why
+            self.at_state = np.searchsorted(t, run.t, side="right") - 1
+            return
+        cseq = cmd["gains_seq"]
+        cinst = cmd.get("gains_instance", np.zeros(run.n))
+        have = np.flatnonzero(np.isfinite(cseq))
+        lookup = {}
+        for r in range(rows):
+            lookup[(inst[r], g["seq"][r])] = r  # the last message of that (instance, seq)
+        tt, cs, ci = run.t[have], cseq[have], cinst[have]
+        row_have = np.full(len(have), -1, dtype=int)
+        if len(tt):
+            change = np.flatnonzero(np.r_[True, (np.diff(cs) != 0) | (np.diff(ci) != 0)])
+            ends = np.r_[change[1:] - 1, len(tt) - 1]
+            for a, b in zip(change, ends):
+                if cs[a] == 0:
+                    row_have[a:b + 1] = -2
+                    self.defaults_until = tt[b] if self.defaults_until is None else max(
+                        self.defaults_until, tt[b])
+                    continue
+                r = lookup.get((ci[a], cs[a]))
+                if r is None:
+                    continue
+                row_have[a:b + 1] = r
+                if not np.isfinite(self.t_use[r]):
+                    self.t_use[r] = tt[a]
+                self.t_use_end[r] = tt[b]
+            # A state the controller did not answer keeps the gains of the one before it.
+            last = np.full(run.n, -1, dtype=int)
+            last[have] = np.arange(len(have))
+            last = np.maximum.accumulate(last)
+            self.at_state = np.where(last >= 0, row_have[np.maximum(last, 0)], -1)
+        if not np.isfinite(self.t_use).any():
+            self.note = "the controller used none of these gains (command gains_seq)"
+
+
+def feedback_gains(g):
+    """K_i = W_i X_i^-1 of every message as the controller derives it (derive_feedback in
+    controller/laws.cpp; u_i = K_e e_i + K_de de_i, e = q - q_d): (K_e, K_de), rows x 12; nan
+    where X_i is not positive definite (the controller rejects such gains)."""
+    import numpy as np
+    x11, x12, x22, w1, w2 = [np.column_stack([g["%s[%d]" % (m, i)] for i in range(12)])
+                             for m in ("x11", "x12", "x22", "w1", "w2")]
+    det = x11 * x22 - x12 * x12
+    bad = ~((x11 > 0) & (det > 0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k_e = (w1 * x22 - w2 * x12) / det
+        k_de = (w2 * x11 - w1 * x12) / det
+    k_e[bad] = np.nan
+    k_de[bad] = np.nan
+    return k_e, k_de
+
+
+def fig_gains(run, out):
+    import numpy as np
+    plt = out.plt
+    name = "gains"
+    title = "Optimiser gains: gamma of every solution and the CTC / NDO gains in use"
+    keys = ["t_s", "instance", "seq", "state_seq", "feasible", "gamma", "cost", "seed_cost",
+            "t_in_use_s", "t_in_use_end_s"]
+    header = keys + ["p_%s_per_s2" % k for k in DOF_KEYS] + \
+        ["v_%s_per_s" % k for k in DOF_KEYS] + ["lambda_%s_per_s" % k for k in DOF_KEYS] + \
+        ["decim_step"]
+    g, rows, t = load_gains(run, ["gamma"] + arr("p", 12) + arr("v", 12) + arr("lambda", 12))
+    if rows == 0:
+        text = "no optimiser gains in this recording"
+        out.save(no_data(plt, title, text), name, header, [], text)
+        return
+    inst = g["instance"]
+    feas = g["feasible"] if "feasible" in g else np.full(rows, np.nan)
+    cost = g["cost"] if "cost" in g else np.full(rows, np.nan)
+    seed = g["seed_cost"] if "seed_cost" in g else np.full(rows, np.nan)
+    use = InUse(run, g, rows, t)
+    t_use, t_use_end, use_note, defaults_until = \
+        use.t_use, use.t_use_end, use.note, use.defaults_until
     used = np.isfinite(t_use)
     run_dt = float(np.median(np.diff(run.t))) if run.n > 1 else 1e-3
-    fig, axes = plt.subplots(4, 1, figsize=(11, 13), sharex=True)
+    fig, axes = plt.subplots(5, 1, figsize=(11, 16), sharex=True)
     ax = axes[0]
-    for k, i in enumerate(np.unique(inst)):
+    instances = np.unique(inst)
+    for k, i in enumerate(instances):
         m = inst == i
         ax.plot(t[m], g["gamma"][m], ls="none", marker="o", ms=4, color="C%d" % (k % 10),
                 label="instance %d solutions" % i)
@@ -671,6 +727,39 @@ def fig_gains(run, out):
         if len(pos) and pos.min() > 0 and pos.max() / pos.min() > 20:
             ax.set_yscale("log")
         ax.set_ylabel(ylabel)
+    # Did the search improve on its feasible seed? cost against seed_cost, message by message.
+    ax = axes[4]
+    for k, i in enumerate(instances):
+        m = inst == i
+        tag = "instance %d " % i if len(instances) > 1 else ""
+        ax.plot(t[m], cost[m], ls="-", lw=0.8, marker="o", ms=4, color="C%d" % (2 * k % 10),
+                label=tag + "cost (solution)")
+        if "seed_cost" in g:
+            ax.plot(t[m], seed[m], ls="--", lw=0.8, marker="s", ms=5, mfc="none",
+                    color="C%d" % ((2 * k + 1) % 10), label=tag + "seed_cost (feasible seed)")
+        bad = m & (feas == 0)
+        if bad.any():
+            ax.plot(t[bad], cost[bad], ls="none", marker="x", ms=7, color="r")
+    if "seed_cost" in g:
+        both = np.isfinite(cost) & np.isfinite(seed)
+        below = int(np.count_nonzero(cost[both] < seed[both]))
+        cost_note = "cost < seed_cost in %d of %d messages (%.0f%%)" % (
+            below, int(both.sum()), 100.0 * below / both.sum() if both.any() else 0.0)
+        drawn = np.r_[cost[both], seed[both]]
+    else:
+        cost_note = "no seed_cost column in uvms_gains.csv (a recording from before it)"
+        ax.text(0.5, 0.5, cost_note + ": cost only", ha="center", va="center",
+                transform=ax.transAxes, fontsize=11, color="0.25")
+        drawn = cost[np.isfinite(cost)]
+    if len(drawn) and drawn.min() > 0:
+        ax.set_yscale("log")
+        if drawn.max() / drawn.min() < 10:
+            # Within a decade the default log labels read "2 x 10^0": plain numbers instead.
+            from matplotlib.ticker import FormatStrFormatter
+            ax.yaxis.set_major_formatter(FormatStrFormatter("%.3g"))
+            ax.yaxis.set_minor_formatter(FormatStrFormatter("%.3g"))
+    ax.set_ylabel("evaluation cost (-)%s" % (", log" if ax.get_yscale() == "log" else ""))
+    ax.set_title(cost_note, fontsize=10)
     for ax in axes:
         ax.grid(True, alpha=0.4)
         if defaults_until is not None:
@@ -679,16 +768,141 @@ def fig_gains(run, out):
     axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     axes[1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
                    title="DOF (dashed: joints)", title_fontsize=8)
+    axes[4].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     axes[-1].set_xlabel("simulated time (s)")
-    footnote(fig, "uvms_gains.csv, %d messages; in use = command (gains_instance, gains_seq)" % rows)
-    fig.tight_layout()
-    cols = [t, inst, g["seq"], g["state_seq"], feas, g["gamma"], cost, t_use, t_use_end] + \
+    footnote(fig, "uvms_gains.csv, %d messages; in use = command (gains_instance, gains_seq); %s"
+             % (rows, cost_note))
+    fig.tight_layout(rect=(0, 0.01, 1, 1))
+    cols = [t, inst, g["seq"], g["state_seq"], feas, g["gamma"], cost, seed, t_use, t_use_end] + \
         [g["%s[%d]" % (m, i)] for m in ("p", "v", "lambda") for i in range(12)] + \
         [np.ones(rows)]
     out.save(fig, name, header, cols, "%d gains messages, %d in use" % (rows, int(used.sum())))
 
 
-FIGURES = [fig_ee_error, fig_ee_path, fig_kinematics, fig_disturbance, fig_gains]
+# Per group: DOF indices, labels of the gains (q coordinates) and of tau_applied (body wrench,
+# joints), the group's name in the CSV, the column title.
+GAIN_GROUPS = [(list(range(6)), VEHICLE_POS_LABELS + VEHICLE_ANG_LABELS, WRENCH_LABELS,
+                "vehicle", "vehicle (DOFs 0-5: x, y, z, roll, pitch, yaw)"),
+               (list(range(6, 12)), JOINT_LABELS, JOINT_LABELS, "joints", "joints (DOFs 6-11)")]
+TAU_LIMITS = [FORCE_LIMIT_N] * 3 + [MOMENT_LIMIT_NM] * 3 + [JOINT_LIMIT_NM] * 6
+AT_LIMIT = 1e-9  # margin at or below this: tau_applied was clipped to the eq. 39 limit
+
+
+def fig_gains_k(run, out):
+    """The gains in use at each state (CTC p, v and the H-infinity K_i = W_i X_i^-1) beside the
+    eq. 39 torque margin, per group: where the online gains vary and where the torque limit
+    binds."""
+    import numpy as np
+    plt = out.plt
+    name = "gains_k"
+    title = "Gains in use (CTC p, v; H-infinity K = W X$^{-1}$) and the eq. 39 torque margin"
+    header = ["state_seq", "t_s", "gains_instance", "gains_seq"] + \
+        ["p_%s_per_s2" % k for k in DOF_KEYS] + ["v_%s_per_s" % k for k in DOF_KEYS] + \
+        ["K_e_%s_per_s2" % k for k in DOF_KEYS] + ["K_de_%s_per_s" % k for k in DOF_KEYS] + \
+        ["margin_%s" % grp[3] for grp in GAIN_GROUPS] + ["decim_step"]
+    n = run.n
+    vals = {m: np.full((n, 12), np.nan) for m in ("p", "v", "K_e", "K_de")}
+    g_inst, g_seq = np.full(n, np.nan), np.full(n, np.nan)
+    notes, defaults_until = [], None
+    g, rows, t = load_gains(run, arr("p", 12) + arr("v", 12) + arr("x11", 12) +
+                            arr("x12", 12) + arr("x22", 12) + arr("w1", 12) + arr("w2", 12))
+    if rows == 0:
+        notes.append("no optimiser gains in this recording")
+    else:
+        use = InUse(run, g, rows, t)
+        k_e, k_de = feedback_gains(g)
+        per_msg = {"p": np.column_stack([g["p[%d]" % i] for i in range(12)]),
+                   "v": np.column_stack([g["v[%d]" % i] for i in range(12)]),
+                   "K_e": k_e, "K_de": k_de}
+        r = use.at_state
+        ok = r >= 0
+        for m in vals:
+            vals[m][ok] = per_msg[m][r[ok]]
+        g_inst[ok], g_seq[ok] = g["instance"][r[ok]], g["seq"][r[ok]]
+        g_seq[r == -2] = 0  # the command's own convention for the scenario's defaults
+        if use.note:
+            notes.append(use.note)
+        defaults_until = use.defaults_until
+        if not ok.any() and not use.note:
+            notes.append("no state with known gains in use")
+    # eq. 39 margin from the torque the plant applied (after saturation), state by state.
+    tau_names = arr("tau_applied", 12)
+    margin = {grp[3]: np.full(n, np.nan) for grp in GAIN_GROUPS}
+    worst = {}
+    if all(run.state_topic.has(c) for c in tau_names):
+        st = run.state(tau_names)
+        ratio = np.abs(np.column_stack([st[c] for c in tau_names])) / np.array(TAU_LIMITS)
+        for ids, _, labels, key, _ in GAIN_GROUPS:
+            margin[key] = 1.0 - ratio[:, ids].max(axis=1)
+            hit = margin[key] <= AT_LIMIT
+            # The channel that is at its limit most often (or the closest one if none is).
+            if hit.any():
+                which = np.argmax(ratio[hit][:, ids], axis=1)
+                ch = labels[int(np.bincount(which, minlength=len(ids)).argmax())]
+            else:
+                ch = labels[int(np.nanargmax(np.nanmax(ratio[:, ids], axis=0)))] if n else "-"
+            worst[key] = (float(np.nanmin(margin[key])) if n else math.nan,
+                          float(hit.mean()) if n else 0.0, ch)
+    else:
+        notes.append("no tau_applied in uvms_state.csv: no torque margin")
+    idx, step = run.draw, run.step
+    tt = run.t[idx]
+    fig, axes = plt.subplots(5, 2, figsize=(15, 16), sharex=True)
+    rows_spec = [("p", "CTC position gain p (1/s$^2$)"),
+                 ("v", "CTC velocity gain v (1/s)"),
+                 ("K_e", "H-inf K$_e$ = (W X$^{-1}$)$_1$ (1/s$^2$), signed"),
+                 ("K_de", "H-inf K$_{de}$ = (W X$^{-1}$)$_2$ (1/s), signed")]
+    for c, (ids, labels, _, key, col_title) in enumerate(GAIN_GROUPS):
+        for r, (m, ylabel) in enumerate(rows_spec):
+            ax = axes[r, c]
+            y = vals[m][idx][:, ids]
+            for k, lab in enumerate(labels):
+                ax.plot(tt, y[:, k], color="C%d" % k, lw=1.1, drawstyle="steps-post", label=lab)
+            pos = y[np.isfinite(y)]
+            if m in ("p", "v") and len(pos) and pos.min() > 0 and pos.max() / pos.min() > 20:
+                ax.set_yscale("log")
+            else:
+                ax.ticklabel_format(axis="y", useOffset=False)  # gains near 400 read as 400
+            if defaults_until is not None:
+                ax.axvspan(run.t[0] if n else 0.0, defaults_until, color="0.85", zorder=0,
+                           label="scenario default gains (not recorded)")
+            ax.set_ylabel(ylabel, fontsize=9)
+            ax.grid(True, alpha=0.4)
+        axes[0, c].set_title(col_title, fontsize=11)
+        axes[0, c].legend(loc="best", fontsize=7, ncol=3, framealpha=0.85)
+        ax = axes[4, c]
+        y = margin[key][idx]
+        ax.plot(tt, y, color="k", lw=1.1, label="min over the group of 1 - |tau_i| / tau_max_i")
+        hit = y <= AT_LIMIT
+        if hit.any():
+            ax.plot(tt[hit], y[hit], ls="none", marker="o", ms=3, color="r",
+                    label="at the limit (tau clipped)")
+        ax.axhline(0.0, color="r", ls="--", lw=1.0)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel("eq. 39 torque margin (-)", fontsize=9)
+        ax.grid(True, alpha=0.4)
+        ax.legend(loc="best", fontsize=7, framealpha=0.85)
+        if key in worst:
+            lo, frac, ch = worst[key]
+            ax.set_title("min margin %.3g; at the limit in %.1f%% of states (mostly %s)"
+                         % (lo, 100.0 * frac, ch) if frac > 0 else
+                         "min margin %.3g (%s); never at the limit" % (lo, ch), fontsize=9)
+        ax.set_xlabel("simulated time (s)")
+    fig.suptitle(title + ("\n" + "; ".join(notes) if notes else ""), fontsize=12)
+    footnote(fig, "in use = command (gains_instance, gains_seq); u_i = K_e e_i + K_de de_i, "
+             "e = q - q_d, so the stiffness is p - K_e and the damping v - K_de; margin from "
+             "state tau_applied, eq. 39 limits %g N, %g N m, %g N m; %s"
+             % (FORCE_LIMIT_N, MOMENT_LIMIT_NM, JOINT_LIMIT_NM, decim_text(step, n)))
+    fig.tight_layout(rect=(0, 0.012, 1, 1))
+    cols = [run.seq[idx], tt, g_inst[idx], g_seq[idx]] + \
+        [vals[m][idx][:, i] for m in ("p", "v", "K_e", "K_de") for i in range(12)] + \
+        [margin[grp[3]][idx] for grp in GAIN_GROUPS] + [np.full(len(idx), step)]
+    known = int(np.count_nonzero(np.isfinite(g_inst)))
+    out.save(fig, name, header, cols, "%d points, gains drawn at %d of %d states"
+             % (len(idx), known, n) + ("; " + "; ".join(notes) if notes else ""))
+
+
+FIGURES = [fig_ee_error, fig_ee_path, fig_kinematics, fig_disturbance, fig_gains, fig_gains_k]
 
 
 def main():

@@ -26,6 +26,7 @@ struct Recording {
   std::map<std::uint64_t, uvms::State> states;
   std::map<std::uint64_t, uvms::Command> commands;
   std::map<std::pair<std::uint64_t, std::uint32_t>, double> gains_cost;  // (period, instance)
+  std::map<std::pair<std::uint64_t, std::uint32_t>, bool> gains_feasible;
   int compose_exit = -1;
   nlohmann::json summary;
 };
@@ -59,7 +60,10 @@ Recording run_dds(const std::vector<std::string>& sets, const std::string& tag,
   while (!status && std::chrono::steady_clock::now() < deadline) {
     states.take_all([&](const uvms::State& s) { rec.states[s.seq()] = s; });
     commands.take_all([&](const uvms::Command& c) { rec.commands[c.state_seq()] = c; });
-    gains.take_all([&](const uvms::Gains& g) { rec.gains_cost[{g.period_index(), g.instance()}] = g.cost(); });
+    gains.take_all([&](const uvms::Gains& g) {
+      rec.gains_cost[{g.period_index(), g.instance()}] = g.cost();
+      rec.gains_feasible[{g.period_index(), g.instance()}] = g.feasible();
+    });
     status = compose.wait(0ms);
     if (!status) states.wait(50ms);
   }
@@ -158,7 +162,10 @@ TEST(ClosedLoop, AnIslandFromAPoorStartAdoptsTheOthersBestWithinTwoPeriods) {
   const fs::path file = dir / "migration.yaml";
   std::ofstream(file) << text;
   const std::vector<std::string> sets{
+      // direct: a random start in the paper's 84-number space is infeasible (in the structured
+      // space every candidate is LMI-feasible by construction).
       "duration_s=0.6", "optimizer.instances=2", "optimizer.max_evals=3000",
+      "optimizer.parametrization=direct",
       "model.params_file=" + (ut::source_dir() / "model/uvms_params.yaml").string(),
       "dds.profiles_file=" + ut::profiles_file().string()};
   const Recording r = run_dds(sets, "migration", file);
@@ -170,8 +177,13 @@ TEST(ClosedLoop, AnIslandFromAPoorStartAdoptsTheOthersBestWithinTwoPeriods) {
   std::printf("[ figures  ] cost by period (instance 0 / poor instance 1):");
   for (std::uint64_t n = 0; n < 4; ++n) std::printf("  %llu: %.6g / %.6g", static_cast<unsigned long long>(n), cost(n, 0), cost(n, 1));
   std::printf("\n");
-  EXPECT_TRUE(cost(0, 0) < 1.0) << "instance 0 is seeded: feasible";
-  EXPECT_GT(cost(0, 1), 1.0) << "the poor start should be infeasible at period 0";
+  auto feasible = [&](std::uint64_t period, std::uint32_t instance) {
+    const auto it = r.gains_feasible.find({period, instance});
+    return it != r.gains_feasible.end() && it->second;
+  };
+  EXPECT_TRUE(feasible(0, 0)) << "instance 0 is seeded: feasible";
+  EXPECT_FALSE(feasible(0, 1)) << "the poor start should be infeasible at period 0";
+  EXPECT_GT(cost(0, 1), cost(0, 0));
   // Within two periods the poor island's published cost is the other's (it adopted it).
   const bool adopted = cost(1, 1) <= cost(1, 0) * (1 + 1e-9) || cost(2, 1) <= cost(2, 0) * (1 + 1e-9);
   EXPECT_TRUE(adopted) << "period 1: " << cost(1, 1) << " vs " << cost(1, 0) << ", period 2: "

@@ -76,6 +76,15 @@ struct Outcome {
     }
     return known == 0 ? 0.0 : static_cast<double>(on_time) / static_cast<double>(known);
   }
+  // Steps whose applied torque was not the answer to their own state (the complement above).
+  std::uint64_t late_steps() const {
+    std::uint64_t late = 0;
+    for (const auto& [k, tau] : command_tau) {
+      const auto it = applied_tau.find(k + 1);
+      if (it != applied_tau.end() && it->second != tau) ++late;
+    }
+    return late;
+  }
 
   nlohmann::json metrics(const std::string& node) const {
     const std::string text = ut::read_file(out / "metrics" / (node + ".json"));
@@ -382,7 +391,10 @@ TEST(Faults, RealtimeRunReportsDeadlineMissesAndLoopLatency) {
   EXPECT_EQ(s.value("clock", ""), "realtime");
   EXPECT_EQ(s.value("deterministic", true), false);  // realtime runs never are
   ASSERT_TRUE(s.contains("deadline_misses") && s["deadline_misses"].is_number_unsigned()) << s;
-  EXPECT_LE(count(s, "deadline_misses"), 5000u);
+  // A controller deadline miss is a wake-up more than a whole period late: the states that came
+  // in meanwhile were answered after the plant had stepped on an older command, so every miss
+  // shows in the recording as a late step (a counter of loop passes or of states would not).
+  EXPECT_LE(count(s, "deadline_misses"), o.late_steps() + 2) << "late steps " << o.late_steps();
   ASSERT_TRUE(s.contains("loop_latency_us") && s["loop_latency_us"].is_object()) << s;
   const auto& lat = field(s, "loop_latency_us");
   const double p50 = num(lat, "p50"), p99 = num(lat, "p99"), max = num(lat, "max");

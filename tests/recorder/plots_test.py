@@ -25,7 +25,8 @@ PY = "/usr/bin/python3"
 PREFIX = ["recv_ns", "source_ns", "writer_seq"]
 
 FIGS = ["ee_error", "ee_path_3d", "vehicle_velocity", "joint_velocity", "vehicle_acceleration",
-        "joint_acceleration", "vehicle_forces", "joint_torques", "disturbance_estimate", "gains"]
+        "joint_acceleration", "vehicle_forces", "joint_torques", "disturbance_estimate", "gains",
+        "gains_k"]
 
 
 def arr(name, n):
@@ -42,8 +43,8 @@ REFERENCE = ["vehicle", "seq", "state_seq", "t_ns"] + arr("q_d", 12) + arr("dq_d
     arr("ddq_d", 12) + arr("ee_d", 3)
 GAINS = ["vehicle", "instance", "seq", "state_seq", "t_ns"] + arr("p", 12) + arr("v", 12) + \
     arr("x11", 12) + arr("x12", 12) + arr("x22", 12) + arr("w1", 12) + arr("w2", 12) + \
-    arr("lambda", 12) + ["gamma", "cost", "feasible", "period_index", "solve_time_ms",
-                         "evaluations", "algorithm"]
+    arr("lambda", 12) + ["gamma", "cost", "seed_cost", "feasible", "period_index",
+                         "solve_time_ms", "evaluations", "algorithm"]
 TRUTH = ["vehicle", "seq", "state_seq", "t_ns"] + arr("tau_ext", 12) + arr("tau_lumped", 12) + \
     arr("current", 3)
 HEALTH = ["vehicle", "node", "seq", "state_seq", "t_ns", "node_state", "deadline_misses",
@@ -133,11 +134,17 @@ def synth(d, rows):
     for m, base in (("p", 4.0), ("v", 4.0), ("lambda", 20.0)):
         for i in range(12):
             g["%s[%d]" % (m, i)] = base * (1 + 0.1 * i) * (1 + 0.2 * np.sin(np.arange(ng + 1)))
-    for m in ("x11", "x12", "x22", "w1", "w2"):
-        for i in range(12):
-            g["%s[%d]" % (m, i)] = np.full(ng + 1, 0.1)
+    # X_i positive definite and W_i varying from message to message, so K = W X^-1 varies too.
+    j = np.arange(ng + 1)
+    for i in range(12):
+        g["x11[%d]" % i] = 0.2 + 0.01 * i + 0.05 * np.sin(j)
+        g["x12[%d]" % i] = 0.05 * np.cos(j + i)
+        g["x22[%d]" % i] = np.full(ng + 1, 0.5 + 0.02 * i)
+        g["w1[%d]" % i] = -(50.0 + 5 * i) * (1 + 0.1 * np.sin(j))
+        g["w2[%d]" % i] = -(10.0 + i) * (1 + 0.2 * np.cos(j))
     g["gamma"] = 0.7 + 0.05 * np.cos(np.arange(ng + 1))
     g["cost"] = g["gamma"] * 2
+    g["seed_cost"] = g["cost"] * (1 + 0.1 * np.sin(j))  # some below their seed, some not
     g["feasible"] = np.r_[np.ones(ng, dtype=bool), False]
     g["period_index"] = np.arange(ng + 1)
     g["solve_time_ms"] = np.full(ng + 1, 12.5)
@@ -181,8 +188,13 @@ def synth(d, rows):
          "deadline_misses": [0, 0], "rejected_samples": [0, 0], "stale_inputs": [0, 0],
          "backlog": [0, 0], "pid": [11, 12], "text": ['"ok, running"', '"gains, a, b"']}
     write(os.path.join(d, "uvms_health.csv"), HEALTH, h)
+    # The gains seq in use at every state: a state the controller skipped keeps the one before.
+    use = np.zeros(rows, dtype=int)
+    use[ans] = in_use
+    for sk in np.setdiff1d(k, ans):
+        use[sk] = use[sk - 1]
     return {"t": t, "ee": ee, "ee_d": ee_d, "ans": ans, "state": st, "lump": lump, "est": est,
-            "gains": g, "solves": solves, "ng": ng}
+            "gains": g, "solves": solves, "ng": ng, "use": use}
 
 
 def run(csv_dir, out_dir, *extra):
@@ -284,6 +296,57 @@ def main():
           "gains: first in use 50 steps after its solve")
     check(np.allclose(np.sort(e[:, h.index("gamma")]), np.sort(syn["gains"]["gamma"])),
           "gains: gamma values")
+    gs = syn["gains"]
+    order = np.lexsort((e[:, h.index("seq")], e[:, h.index("instance")]))
+    sorted_syn = np.lexsort((gs["seq"], gs["instance"]))
+    check(np.allclose(e[order, h.index("seed_cost")], gs["seed_cost"][sorted_syn]),
+          "gains: seed_cost values")
+
+    # gains_k: the gains in use at each state, K = W X^-1 of that message, the eq. 39 margin.
+    h, e = load(out, "gains_k")
+    seq = e[:, 0].astype(int)
+    check(h[:4] == ["state_seq", "t_s", "gains_instance", "gains_seq"] and
+          h[-3:] == ["margin_vehicle", "margin_joints", "decim_step"] and len(h) == 4 + 48 + 3,
+          "gains_k header %s ... %s" % (h[:4], h[-3:]))
+    check(len(e) <= 5001 and seq[0] == 0 and seq[-1] == a.rows - 1,
+          "gains_k decimated to %d rows, first and last state kept" % len(e))
+    gseq = e[:, h.index("gains_seq")]
+    check(np.array_equal(gseq, syn["use"][seq]),
+          "gains_k: gains_seq in use = command gains_seq (skipped states keep the one before)")
+    dflt = gseq == 0
+    check(dflt.any() and np.isnan(e[dflt, h.index("p_x_per_s2")]).all() and
+          np.isnan(e[dflt, h.index("gains_instance")]).all(),
+          "gains_k: no gain values while on the scenario defaults")
+    on = ~dflt
+    r = gseq[on].astype(int) - 1  # instance 0's message seq j + 1 is row j of the synthetic file
+    ok_p = np.allclose(e[on, h.index("p_x_per_s2"):h.index("p_x_per_s2") + 12],
+                       np.column_stack([gs["p[%d]" % i][r] for i in range(12)]))
+    ok_v = np.allclose(e[on, h.index("v_x_per_s"):h.index("v_x_per_s") + 12],
+                       np.column_stack([gs["v[%d]" % i][r] for i in range(12)]))
+    check(ok_p and ok_v and (e[on, h.index("gains_instance")] == 0).all(),
+          "gains_k: p, v of the message in use")
+    k_e, k_de = np.zeros((len(r), 12)), np.zeros((len(r), 12))
+    for i in range(12):
+        for n, m in enumerate(r):
+            X = np.array([[gs["x11[%d]" % i][m], gs["x12[%d]" % i][m]],
+                          [gs["x12[%d]" % i][m], gs["x22[%d]" % i][m]]])
+            W = np.array([[gs["w1[%d]" % i][m], gs["w2[%d]" % i][m]]])
+            K = W @ np.linalg.inv(X)
+            k_e[n, i], k_de[n, i] = K[0, 0], K[0, 1]
+    c_e, c_de = h.index("K_e_x_per_s2"), h.index("K_de_x_per_s")
+    check(h[c_e + 11] == "K_e_j6_per_s2" and h[c_de + 11] == "K_de_j6_per_s",
+          "gains_k: K columns in DOF order")
+    check(np.allclose(e[on, c_e:c_e + 12], k_e, rtol=1e-9, atol=1e-9) and
+          np.allclose(e[on, c_de:c_de + 12], k_de, rtol=1e-9, atol=1e-9),
+          "gains_k: K_e, K_de = W X^-1 of the message in use")
+    tau = np.column_stack([st["tau_applied[%d]" % i][seq] for i in range(12)])
+    want_v = 1 - np.abs(tau[:, :6]).max(axis=1) / 2000.0
+    want_j = 1 - np.abs(tau[:, 6:]).max(axis=1) / 500.0
+    got_v, got_j = e[:, h.index("margin_vehicle")], e[:, h.index("margin_joints")]
+    check(np.allclose(got_v, want_v, atol=1e-12) and np.allclose(got_j, want_j, atol=1e-12),
+          "gains_k: margins = 1 - max|tau_applied| / eq. 39 limit per group")
+    check((got_v <= 1e-9).any() and (got_v > 0.05).any(),
+          "gains_k: the saturated heave force brings the vehicle margin to 0, not always")
 
     # Missing optional topics: no-data figures, exit 0.
     part = os.path.join(root, "csv_part")
@@ -302,6 +365,29 @@ def main():
     with open(os.path.join(out2, "disturbance_estimate.csv")) as f:
         check(f.read().count("\n") == 1, "disturbance_estimate.csv: header only")
     check("no optimiser gains" in p.stdout, "gains figure says no optimiser gains")
+    h, e = load(out2, "gains_k")
+    check(len(e) > 0 and np.isnan(e[:, h.index("K_e_x_per_s2")]).all() and
+          np.isfinite(e[:, h.index("margin_joints")]).all(),
+          "gains_k without gains rows: no gains, the torque margin still drawn")
+
+    # An older recording: uvms_gains.csv without seed_cost still gives every figure, exit 0.
+    old = os.path.join(root, "csv_old")
+    shutil.rmtree(old, ignore_errors=True)
+    shutil.copytree(csv_dir, old)
+    with open(os.path.join(csv_dir, "uvms_gains.csv"), newline="") as f:
+        recs = list(csv.reader(f))
+    drop = recs[0].index("seed_cost")
+    with open(os.path.join(old, "uvms_gains.csv"), "w", newline="") as f:
+        csv.writer(f, lineterminator="\n").writerows([r[:drop] + r[drop + 1:] for r in recs])
+    out3 = os.path.join(root, "plots_old")
+    p, _ = run(old, out3)
+    check(p.returncode == 0, "without seed_cost: exit 0 (%s)" % p.stderr.strip())
+    check(p.stdout.count("wrote ") == len(FIGS) and
+          all(os.path.isfile(os.path.join(out3, f + ext)) for f in FIGS for ext in (".png", ".csv")),
+          "without seed_cost: every figure and its CSV written")
+    h, e = load(out3, "gains")
+    check(len(e) == syn["ng"] + 1 and np.isnan(e[:, h.index("seed_cost")]).all() and
+          np.isfinite(e[:, h.index("cost")]).all(), "without seed_cost: gains.csv seed_cost nan")
 
     # No state: exit 2, one line.
     empty = os.path.join(root, "csv_empty")

@@ -1,6 +1,9 @@
 // The in-process harness on the grasp scenario: the closed loop of every law.
 #include <gtest/gtest.h>
 
+#include <map>
+#include <string>
+
 #include "config/loader.hpp"
 #include "sim/simulation.hpp"
 #include "tests/support/test_support.hpp"
@@ -14,18 +17,35 @@ uvms::config::Scenario grasp(const std::vector<std::string>& sets = {}) {
 
 }  // namespace
 
-TEST(Simulation, ProposedLawReachesTheObjectWithinOneCentimetreInsideTheLimits) {
-  uvms::sim::Simulation sim(grasp());
-  sim.run();
-  const auto r = sim.summary();
-  EXPECT_EQ(r.steps, 30000u);
-  EXPECT_LT(r.ee_error_final_m, 0.01);
-  EXPECT_EQ(r.tau_limit_violations, 0u);
-  EXPECT_EQ(r.invalid_commands, 0u);
-  for (int i = 0; i < 12; ++i) EXPECT_LE(r.tau_max_abs(i), i < 6 ? 2000.0 : 500.0);
-  std::printf("proposed: ee rms %.4g m, final %.4g m, max %.4g m, saturated steps %llu\n",
-              r.ee_error_rms_m, r.ee_error_final_m, r.ee_error_max_m,
-              static_cast<unsigned long long>(r.saturated_steps));
+// Each term of eq. 17 must earn its place on the grasp with the default gains (no optimiser):
+// the NDO (proposed against ctc_hinf, ctc_ndo against ctc) and the H-infinity term (ctc_hinf
+// against ctc, proposed against ctc_ndo) each cut the ee RMS error by a factor; the law's own
+// command stays inside eq. 39 but for a few steps (saturated_steps counts the unclamped
+// command, which the plant's tau_limit_violations cannot see: the law clamps).
+TEST(Simulation, TheNdoAndTheHinfTermEachCutTheErrorWithinTheLimits) {
+  std::map<std::string, uvms::sim::RunSummary> r;
+  for (const char* law : {"proposed", "ctc_ndo", "ctc_hinf", "ctc"}) {
+    uvms::sim::Simulation sim(grasp({"optimizer.instances=0", std::string("controller.law=") + law}));
+    sim.run();
+    r[law] = sim.summary();
+    EXPECT_EQ(r[law].steps, 30000u);
+    EXPECT_EQ(r[law].invalid_commands, 0u);
+    EXPECT_LE(r[law].saturated_steps, 5u) << law;
+    std::printf("%-9s ee rms %.4g m, final %.4g m, max %.4g m, saturated steps %llu, "
+                "hinf share p50 %.3f\n",
+                law, r[law].ee_error_rms_m, r[law].ee_error_final_m, r[law].ee_error_max_m,
+                static_cast<unsigned long long>(r[law].saturated_steps), r[law].hinf_share_p50);
+  }
+  EXPECT_LT(r["proposed"].ee_error_final_m, 0.01);
+  EXPECT_LT(r["ctc_hinf"].ee_error_rms_m, 0.6 * r["ctc"].ee_error_rms_m);
+  EXPECT_LT(r["proposed"].ee_error_rms_m, 0.6 * r["ctc_ndo"].ee_error_rms_m);
+  EXPECT_LT(r["ctc_ndo"].ee_error_rms_m, 0.2 * r["ctc"].ee_error_rms_m);
+  EXPECT_LT(r["proposed"].ee_error_rms_m, 0.2 * r["ctc_hinf"].ee_error_rms_m);
+  // The H-infinity term is a substantial share of the feedback; the u = 0 laws have none.
+  EXPECT_GE(r["proposed"].hinf_share_p50, 0.2);
+  EXPECT_GE(r["ctc_hinf"].hinf_share_p50, 0.2);
+  EXPECT_EQ(r["ctc"].hinf_share_max, 0.0);
+  EXPECT_EQ(r["ctc_ndo"].hinf_share_max, 0.0);
 }
 
 TEST(Simulation, EveryLawCompletesTheScenario) {
