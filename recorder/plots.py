@@ -859,6 +859,9 @@ def fig_gains_k(run, out):
             for k, lab in enumerate(labels):
                 ax.plot(tt, y[:, k], color="C%d" % k, lw=1.1, drawstyle="steps-post", label=lab)
             pos = y[np.isfinite(y)]
+            if not len(pos):
+                ax.text(0.5, 0.5, "no data: no known gains in use", ha="center", va="center",
+                        transform=ax.transAxes, fontsize=10, color="0.25")
             if m in ("p", "v") and len(pos) and pos.min() > 0 and pos.max() / pos.min() > 20:
                 ax.set_yscale("log")
             else:
@@ -877,7 +880,7 @@ def fig_gains_k(run, out):
         if hit.any():
             ax.plot(tt[hit], y[hit], ls="none", marker="o", ms=3, color="r",
                     label="at the limit (tau clipped)")
-        ax.axhline(0.0, color="r", ls="--", lw=1.0)
+        ax.axhline(0.0, color="r", ls="--", lw=1.0, label="eq. 39 limit (margin 0)")
         ax.set_ylim(-0.05, 1.05)
         ax.set_ylabel("eq. 39 torque margin (-)", fontsize=9)
         ax.grid(True, alpha=0.4)

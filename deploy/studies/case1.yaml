@@ -27,3 +27,30 @@ members:
     label: "CTC alone"
     set: [controller.law=ctc]
     paper: "not discussed (implied worst)"
+  # Fixed against online gains: the proposed law on the scenario's default gains, no optimiser.
+  - name: proposed_fixed
+    label: "proposed, fixed default gains (no optimiser)"
+    set: [controller.law=proposed, optimizer.instances=0]
+    paper: "(the paper tunes online; not shown)"
+  # Does the H-infinity term add anything beyond stiffness? ctc_hinf on the default gains against
+  # CTC alone with P, V raised to the same closed loop: at the default weights the Riccati gain
+  # at (225, 30) is K = [-1860.3, -59.27], so the loop is e'' + 89.27 e' + 2085.3 e = 0.
+  - name: ctc_hinf_fixed
+    label: "CTC + H-inf, fixed default gains"
+    set: [controller.law=ctc_hinf, optimizer.instances=0]
+    paper: "(not in the paper)"
+  - name: ctc_stiff
+    label: "CTC alone, P = 2085.3, V = 89.27 (ctc_hinf's stiffness)"
+    set: [controller.law=ctc, optimizer.instances=0, gains.p_max=3000,
+          "gains.p=[2085.3, 2085.3, 2085.3, 2085.3, 2085.3, 2085.3, 2085.3, 2085.3, 2085.3, 2085.3, 2085.3, 2085.3]",
+          "gains.v=[89.27, 89.27, 89.27, 89.27, 89.27, 89.27, 89.27, 89.27, 89.27, 89.27, 89.27, 89.27]"]
+    paper: "(not in the paper)"
+  # The paper as printed: C1 = I, D12 = I (unit weights) and the 84-number search of (P, V, X, W).
+  - name: proposed_literal
+    label: "proposed, as printed (unit weights, direct search)"
+    set: [controller.law=proposed, hinf.weights=unit, optimizer.parametrization=direct]
+    paper: "convergent tracking, disturbances rejected"
+  - name: ctc_hinf_literal
+    label: "CTC + H-inf, as printed (unit weights, direct search)"
+    set: [controller.law=ctc_hinf, hinf.weights=unit, optimizer.parametrization=direct]
+    paper: "not convergent"

@@ -1,6 +1,8 @@
 # Case 2 of the paper (section 9.2, Fig. 8): every optimiser on the same snapshots of the grasp
 # run, equal evaluation budgets, cost and time against `reference` (the best attainable value of
 # the same evaluation function, always run). One `uvms-optimizer compare`; seeds = repeats.
+# This is the working formulation (default weights, structured search); case2-literal.yaml is
+# the paper as printed (unit weights, the 84-number direct search).
 #   build/release/bin/uvms-compose study deploy/studies/case2.yaml --out runs/case2
 name: case2
 title: "Case 2: optimisers on the same evaluation function"
@@ -13,7 +15,7 @@ paper: >-
   PSO, ACO and GA take longer, Kleinman cannot work efficiently online.
 members:
   - name: wolf_pack
-    label: "wolf pack (paper's GWO, Table 4)"
+    label: "wolf pack (paper's GWO; Table 4 with n, T_max / 10)"
     paper: "best optimum, < 100 ms"
   - name: gwo
     label: "GWO (Mirjalili, pagmo)"

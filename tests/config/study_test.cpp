@@ -121,8 +121,10 @@ TEST(Study, CompareMembersAreOptimisersWithoutOwnOverrides) {
 TEST(Study, ShippedStudiesLoadAndTheirMembersScenariosAreValid) {
   const std::filesystem::path dir = std::filesystem::path(UVMS_SOURCE_DIR) / "deploy/studies";
   const std::vector<std::pair<std::string, std::vector<std::string>>> expected = {
-      {"case1", {"proposed", "ctc_ndo", "ctc_hinf", "ctc"}},
+      {"case1", {"proposed", "ctc_ndo", "ctc_hinf", "ctc", "proposed_fixed", "ctc_hinf_fixed",
+                 "ctc_stiff", "proposed_literal", "ctc_hinf_literal"}},
       {"case2", {"wolf_pack", "gwo", "pso", "ga", "aco", "kleinman"}},
+      {"case2-literal", {"wolf_pack", "gwo", "pso", "ga", "aco", "kleinman"}},
       {"case3", {"proposed", "smc", "pid", "hinf_kleinman"}}};
   for (const auto& [name, members] : expected) {
     SCOPED_TRACE(name);
@@ -137,7 +139,10 @@ TEST(Study, ShippedStudiesLoadAndTheirMembersScenariosAreValid) {
       sets.insert(sets.end(), m.set.begin(), m.set.end());
       const Scenario sc = load_scenario(study_scenario_path(s), sets);
       if (s.kind == StudyKind::kRuns) {
-        EXPECT_EQ(enum_name(sc.controller.law), m.name);  // the member is its law
+        // The member is its law, with a suffix for a variant (proposed_fixed: law proposed).
+        const std::string law(enum_name(sc.controller.law));
+        EXPECT_EQ(m.name.substr(0, law.size()), law);
+        EXPECT_TRUE(m.name.size() == law.size() || m.name[law.size()] == '_') << m.name;
       }
     }
   }

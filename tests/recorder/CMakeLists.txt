@@ -14,3 +14,9 @@ if(TARGET uvms_bag_tools)
   gtest_discover_tests(bag_test TEST_FILTER "BagPlay.RateOne*"
                        PROPERTIES LABELS "integration" TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
+
+# recorder/plots.py's self-test on a synthetic export (no C++ tools; Debian's python3 with
+# numpy and matplotlib, which deploy/setup installs).
+add_test(NAME Plots.SelfTestOnASyntheticExport
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/recorder/plots_test.py)
+set_tests_properties(Plots.SelfTestOnASyntheticExport PROPERTIES LABELS "unit" TIMEOUT 300)
