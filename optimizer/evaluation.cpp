@@ -312,6 +312,14 @@ Evaluation Evaluator::evaluate(const double* x) {
       double excess = 0;
       if (have) {
         g2 = dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, weights_[k], &excess, &k1, &k2);
+        if (param_ == config::Parametrization::kStructured) {
+          // The design's level (s gamma*)^2: what the Riccati solution guarantees, exact in
+          // (p, v, s). The LMI above certifies the candidate; its own gamma at the shrunk X
+          // can sit a little below the level and would make the cost depend on v through the
+          // shrink where the level does not.
+          const double level = x[per_dof_ * i + 2] * control::gamma_star(p, v, weights_[k]);
+          g2 = level * level;
+        }
       } else {
         excess = kHugeExcess;  // structured: a design that cannot exist (bad input)
         g2 = kInf;

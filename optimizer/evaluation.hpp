@@ -21,9 +21,10 @@
 //
 // Cost when every constraint holds:
 //  direct:      max_i gamma_i^2 (the paper's eq. 37);
-//  structured:  max_i gamma_i^2 (1 + 1e-6 mean_i(v_i / v_max)) + epsilon sum_i gamma_i^2:
-//               with the max alone 11 DOFs would be undetermined; the tiny v term breaks the
-//               tie towards smaller v where the level does not depend on v.
+//  structured:  max_i gamma_i^2 (1 + 1e-6 mean_i(v_i / v_max)) + epsilon sum_i gamma_i^2, with
+//               gamma_i = s_i gamma*_i the design's level (the LMI still certifies each
+//               candidate): with the max alone 11 DOFs would be undetermined; the tiny v term
+//               breaks the tie towards smaller v where the level does not depend on v.
 // Otherwise offset + graded violation, with the offset above every feasible cost:
 //  (19) per DOF, with S = [c_e x1; c_de x2; rho W] (rows of C1 X + D12 W) and
 //       R = -(A X + X A' + b W + W' b' + S' S) (the Schur complement of the -I3 block), Phi < 0
@@ -75,7 +76,7 @@ inline constexpr int kStructuredDim = kDof * kStructuredPerDof;
 /// discriminant goes negative by round-off.
 inline constexpr double kMinLevelFactor = 1.0 + 1e-6;
 /// Relative weight of the structured cost's tie-break towards smaller v.
-inline constexpr double kVelocityTieBreak = 1e-6;
+inline constexpr double kVelocityTieBreak = 3e-2;
 
 /// What the optimiser sees of the loop at one instant (q coordinates).
 struct Snapshot {
