@@ -152,7 +152,10 @@ void set_solve_counters(benchmark::State& state, const Timed& t, double ref) {
 
 void BM_Evaluation(benchmark::State& state) {
   Setup& su = setup();
-  uo::Evaluator ev(su.nominal, su.scenario);
+  auto scenario = su.scenario;  // range(1): 0 the structured space (default), 1 the direct one
+  scenario.optimizer.parametrization =
+      state.range(1) == 0 ? uc::Parametrization::kStructured : uc::Parametrization::kDirect;
+  uo::Evaluator ev(su.nominal, scenario);
   ev.prepare(su.after);
   std::vector<std::vector<double>> xs;
   if (state.range(0) == 0) {
@@ -171,16 +174,18 @@ void BM_Evaluation(benchmark::State& state) {
   for (auto _ : state) {
     const double c = ev.cost(xs[i].data());
     benchmark::DoNotOptimize(c);
-    feasible += c < 1.0 ? 1 : 0;
+    feasible += c < ev.infeasible_offset() ? 1 : 0;
     ++n;
     if (++i == xs.size()) i = 0;
   }
   state.counters["feasible_fraction"] = static_cast<double>(feasible) / static_cast<double>(n);
 }
 BENCHMARK(BM_Evaluation)
-    ->ArgName("random")
-    ->Arg(0)
-    ->Arg(1)
+    ->ArgNames({"random", "direct"})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({1, 1})
     ->Repetitions(5)
     ->ReportAggregatesOnly(true)
     ->Unit(benchmark::kMicrosecond);

@@ -380,14 +380,16 @@ def compare_rows(study):
                      "gamma_ratio_best": min(allr), "gamma_ratio_worst": max(allr),
                      "cost_ratio_median": s.get("median_ratio"),
                      "feasible_fraction": s.get("feasible_fraction"),
-                     "within_2pct_fraction": s.get("within_2pct_fraction")})
+                     "within_2pct_fraction": s.get("within_2pct_fraction"),
+                     "gains_within_10pct_fraction": s.get("gains_within_10pct_fraction")})
     return rows, c
 
 
 def compare_table(rows):
     head = ["algorithm", "solves", "time per solve, median (ms)", "evaluations, median",
             "gamma / gamma_ref (mean ± sd of the repeats' medians)", "best..worst",
-            "cost ratio, median", "feasible", "within 2 % of reference", "paper"]
+            "cost ratio, median", "feasible", "within 2 % of reference",
+            "p, v within 10 % of reference's (cost-setting DOFs)", "paper"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         lines.append("| " + " | ".join([
@@ -395,7 +397,9 @@ def compare_table(rows):
             cell(r["gamma_ratio_repeat_medians"], spread=True, digits=4),
             "%s..%s" % (g(r["gamma_ratio_best"], 4), g(r["gamma_ratio_worst"], 4)),
             g(r["cost_ratio_median"], 4), g(r["feasible_fraction"], 3),
-            g(r["within_2pct_fraction"], 3), r["paper"]]) + " |")
+            g(r["within_2pct_fraction"], 3),
+            "-" if r.get("gains_within_10pct_fraction") is None
+            else g(r["gains_within_10pct_fraction"], 3), r["paper"]]) + " |")
     return "\n".join(lines)
 
 

@@ -224,6 +224,26 @@ TEST(Loader, DuplicateProcessNames) {
   EXPECT_EQ(parse_error(yaml), "test.yaml:5: processes[3].name: duplicate process name 'plant'");
 }
 
+TEST(Loader, HinfWeightsNeedTheCustomPresetAndResolvePerGroup) {
+  EXPECT_EQ(parse_error("hinf:\n  vehicle: {c_e: 5}\n"),
+            "test.yaml:2: hinf.vehicle: weights are given but hinf.weights is 'default': set "
+            "hinf.weights: custom to use them");
+  EXPECT_EQ(parse_error("hinf:\n  weights: unit\n  arm: {rho: 2}\n"),
+            "test.yaml:3: hinf.arm: weights are given but hinf.weights is 'unit': set "
+            "hinf.weights: custom to use them");
+  EXPECT_EQ(parse_error("hinf:\n  weights: custom\n  arm: {rho: 0}\n"),
+            "test.yaml:3: hinf.arm.rho: 0 is out of range (0, 1e+06]");
+  const Scenario s = parse_scenario(
+      "hinf:\n  weights: custom\n  vehicle: {c_e: 5, c_de: 0.5, rho: 2}\n", "test.yaml");
+  EXPECT_EQ(resolved_weights(s.hinf, 0), (HinfGroupWeights{.c_e = 5, .c_de = 0.5, .rho = 2}));
+  EXPECT_EQ(resolved_weights(s.hinf, 1), HinfGroupWeights{});
+  HinfSection unit;
+  unit.weights = HinfPreset::kUnit;
+  EXPECT_EQ(resolved_weights(unit, 0), (HinfGroupWeights{.c_e = 1, .c_de = 1, .rho = 1}));
+  EXPECT_EQ(parse_error("optimizer:\n  parametrization: cholesky\n").substr(0, 40),
+            std::string("test.yaml:2: optimizer.parametrization: ").substr(0, 40));
+}
+
 TEST(Loader, ProcessNameIsValidated) {
   const std::string reason =
       " is not a valid process name (use 1-31 characters from a-z, 0-9, _ and -)";
