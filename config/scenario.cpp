@@ -33,7 +33,14 @@ void Validate(SectionChecker& c, const Scenario& s) {
 }
 
 void Validate(SectionChecker& c, const HinfSection& s) {
-  if (s.weights == HinfPreset::kCustom) return;
+  if (s.weights == HinfPreset::kCustom) {
+    for (const auto& [key, group] : {std::pair{"vehicle", &s.vehicle}, std::pair{"arm", &s.arm}}) {
+      if (group->c_e == 0 && group->c_de == 0) {
+        c.fail({key}, "c_e and c_de are both 0: the H-infinity design has no output to weigh");
+      }
+    }
+    return;
+  }
   const HinfGroupWeights untouched{};
   for (const auto& [key, group] : {std::pair{"vehicle", &s.vehicle}, std::pair{"arm", &s.arm}}) {
     if (*group != untouched) {

@@ -45,6 +45,11 @@ Controller::Controller(const model::Model& nominal, const config::Scenario& s, c
       bounds_(s.gains),
       dt_(dt) {
   law_.set_gains(default_gains(s.gains, s.hinf));
+  if (s.disturbance.enabled) {
+    for (const auto& st : s.disturbance.steps) {
+      if (first_step_t_ < 0 || st.t_s < first_step_t_) first_step_t_ = st.t_s;
+    }
+  }
   stats_.gammas.reserve(ControllerStats::kMaxGammaSets);
   stats_.share_hist.assign(ControllerStats::kShareBins, 0);
   record_gamma(law_.gains().gamma);
@@ -83,6 +88,9 @@ const LawOutput& Controller::step(std::uint64_t k, const Vec12& q, const Vec12& 
   stats_.ee_sq_sum += e * e;
   stats_.ee_max = std::max(stats_.ee_max, e);
   stats_.ee_last = e;
+  if (first_step_t_ >= 0 && static_cast<double>(k) * dt_ >= first_step_t_) {
+    stats_.ee_max_after_step = std::max(stats_.ee_max_after_step, e);
+  }
   return out;
 }
 

@@ -24,6 +24,8 @@ struct ControllerStats {
   std::uint64_t invalid_steps = 0;  ///< a non-finite input: zero thrust sent
   std::uint64_t no_estimate_steps = 0;
   double ee_sq_sum = 0, ee_max = 0, ee_last = 0;  ///< |true FK - path point| (m)
+  /// max of the ee error from the first disturbance step on (m); 0 without steps.
+  double ee_max_after_step = 0;
   double ee_rms() const;
   /// gamma of every gain set applied (the default one first); reserved at construction, so a
   /// switch never allocates: beyond kMaxGammaSets sets only gamma_max follows.
@@ -77,6 +79,7 @@ class Controller {
   void record_gamma(double gamma);
   ControllerStats stats_;
   double dt_;
+  double first_step_t_ = -1;  ///< time of the first disturbance step (s); < 0: none
 };
 
 }  // namespace uvms::control

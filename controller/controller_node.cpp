@@ -448,6 +448,7 @@ class ControllerNode {
       sum["ee_error_rms_m"] = c.ee_rms();
       sum["ee_error_final_m"] = c.ee_last;
       sum["ee_error_max_m"] = c.ee_max;
+      sum["ee_error_max_after_step_m"] = c.ee_max_after_step;
       sum["saturated_steps"] = c.saturated_steps;
       sum["hinf_torque_share"] = {{"p50", c.share_quantile(0.5)},
                                   {"p99", c.share_quantile(0.99)},

@@ -156,6 +156,8 @@ def runs_rows(study):
         row["ee_error_rms_m"] = pick("ee_error_rms_m")
         row["ee_error_final_m"] = pick("ee_error_final_m")
         row["ee_error_max_m"] = pick("ee_error_max_m")
+        row["ee_error_max_after_step_m"] = pick("ee_error_max_after_step_m")
+        row["hinf_share_p50"] = pick("hinf_torque_share", "p50")
         row["saturated_steps"] = pick("saturated_steps")
         row["tau_limit_violations"] = pick("tau_limit_violations")
         row["degraded_steps"] = pick("degraded_steps")
@@ -179,15 +181,17 @@ def runs_rows(study):
 
 
 def runs_table(rows):
-    head = ["member", "runs", "ee RMS (mm)", "ee final (mm)", "ee max (mm)"]
+    head = ["member", "runs", "ee RMS (mm)", "ee final (mm)", "ee max (mm)",
+            "ee max after the first step (mm)"]
     for gname, unit, _ in GROUPS:
         head.append("peak %s (%s)" % (gname, unit))
-    head += ["saturated steps", "eq. 39 violations", "solve p50 (ms)", "gamma p50", "paper"]
+    head += ["saturated steps", "eq. 39 violations", "solve p50 (ms)", "gamma p50",
+             "H-inf torque share p50", "paper"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [r["label"], "%d/%d" % (r["runs"], r["attempted"]),
                  cell(r["ee_error_rms_m"], 1e3), cell(r["ee_error_final_m"], 1e3),
-                 cell(r["ee_error_max_m"], 1e3)]
+                 cell(r["ee_error_max_m"], 1e3), cell(r.get("ee_error_max_after_step_m"), 1e3)]
         for grp in r["groups"]:
             c = cell(grp["max_abs"], spread=False, digits=4)
             if grp["max_abs"] is not None:
@@ -195,7 +199,8 @@ def runs_table(rows):
             cells.append(c)
         cells += [cell(r["saturated_steps"], spread=False), cell(r["tau_limit_violations"], spread=False),
                   cell(r["optimizer_solve_ms_p50"], spread=False),
-                  cell(r["gamma_p50"], spread=False), r["paper"]]
+                  cell(r["gamma_p50"], spread=False), cell(r.get("hinf_share_p50"), spread=False),
+                  r["paper"]]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

@@ -13,7 +13,7 @@ KEYS = [
     ("scenario", ""), ("law", ""), ("algorithm", ""), ("clock", ""), ("seed", ""),
     ("deterministic", ""), ("outcome", ""), ("sim_duration_s", "s"), ("wall_s", "s"),
     ("real_time_factor", "x"), ("steps", ""), ("ee_error_rms_m", "m"),
-    ("ee_error_final_m", "m"), ("ee_error_max_m", "m"), ("tau_max_abs", "N, N m"),
+    ("ee_error_final_m", "m"), ("ee_error_max_m", "m"), ("ee_error_max_after_step_m", "m"), ("tau_max_abs", "N, N m"),
     ("tau_limit_violations", ""), ("saturated_steps", ""), ("hinf_torque_share", ""), ("degraded_steps", ""),
     ("deadline_misses", ""), ("gains_updates", ""), ("gamma", ""),
     ("optimizer_solve_ms", "ms"), ("optimizer_evals", ""), ("optimizer_solves", ""), ("optimizer_below_seed", ""), ("estimate_error_rms", "N, N m"),

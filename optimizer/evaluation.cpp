@@ -50,6 +50,20 @@ double dof_gamma2_x(double p, double v, double x11, double x12, double x22, doub
   return kInf;
 }
 
+double dof_lmi_excess(double p, double v, const DofDesignVars& d, const control::HinfWeights& w) {
+  // R of dof_gamma2_x; only its sign is needed here (no division).
+  const double x11 = d.x11, x12 = d.x12, x22 = d.x22, w1 = d.w1, w2 = d.w2;
+  const double ax21 = -p * x11 - v * x12, ax22 = -p * x12 - v * x22;
+  const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de, r2 = w.rho * w.rho;
+  const double r11 = -(2.0 * x12 + ce2 * x11 * x11 + cde2 * x12 * x12 + r2 * w1 * w1);
+  const double r12 = -(x22 + ax21 + w1 + ce2 * x11 * x12 + cde2 * x12 * x22 + r2 * w1 * w2);
+  const double r22 = -(2.0 * ax22 + 2.0 * w2 + ce2 * x12 * x12 + cde2 * x22 * x22 + r2 * w2 * w2);
+  if (r11 > 0 && r11 * r22 - r12 * r12 > 0) return 0.0;
+  const double half_tr = 0.5 * (r11 + r22);
+  const double rad = std::sqrt(0.25 * (r11 - r22) * (r11 - r22) + r12 * r12);
+  return std::max(rad - half_tr, std::numeric_limits<double>::min());
+}
+
 double dof_gamma2(double p, double v, double l11, double l21, double l22, double w1, double w2,
                   const control::HinfWeights& w, double* excess, double* k1, double* k2) {
   return dof_gamma2_x(p, v, l11 * l11, l11 * l21, l21 * l21 + l22 * l22, w1, w2, w, excess, k1,
@@ -62,14 +76,24 @@ double dof_gamma2(double p, double v, double l11, double l21, double l22, double
 }
 
 DofDesignVars structured_design(double p, double v, double s, const control::HinfWeights& w,
-                                double shrink) {
+                                double shrink, bool lmi_vars) {
   DofDesignVars out;
-  const double gs = control::gamma_star(p, v, w);
-  const double gamma = s * gs;
-  if (!(gamma > 0.0) || !std::isfinite(gamma) || !(p > 0.0) || !(v > 0.0)) return out;
-  // control::riccati_closed_form without its diagnostics (the evaluation's inner loop).
-  const double kappa = 1.0 / (gamma * gamma) - 1.0 / (w.rho * w.rho);
+  if (!(p > 0.0) || !(v > 0.0) || !(s > 0.0) || !std::isfinite(p) || !std::isfinite(v) ||
+      !std::isfinite(s) || !(w.rho > 0.0)) {
+    return out;
+  }
+  // control::gamma_star and control::riccati_closed_form inlined without their checks and
+  // diagnostics (the evaluation's inner loop): F_w at its peak s*, 1/gamma*^2 = 1/F + 1/rho^2,
+  // level^2 = s^2 gamma*^2, kappa = 1/level^2 - 1/rho^2; no square root for the level itself.
   const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de;
+  const double k0 = cde2 * p * p + ce2 * (2.0 * p - v * v);
+  const double peak = k0 > 0.0 ? k0 / (ce2 + std::sqrt(ce2 * ce2 + cde2 * k0)) : 0.0;
+  const double F = (ce2 + cde2 * peak) / ((p - peak) * (p - peak) + v * v * peak);
+  const double inv_r2 = 1.0 / (w.rho * w.rho);
+  const double level2 = s * s / (1.0 / F + inv_r2);
+  out.level2 = level2;
+  if (!(level2 > 0.0) || !std::isfinite(level2)) return out;
+  const double kappa = 1.0 / level2 - inv_r2;
   const double disc1 = p * p - kappa * ce2;
   if (!(disc1 > 0.0)) return out;
   const double c = ce2 / (p + std::sqrt(disc1));
@@ -80,9 +104,12 @@ DofDesignVars structured_design(double p, double v, double s, const control::Hin
   const double a = v * c + p * d - kappa * c * d;
   const double det = a * d - c * c;
   if (!(a > 0.0) || !(det > 0.0) || !std::isfinite(det)) return out;
-  const double r2 = w.rho * w.rho;
-  out.k1 = -c / r2;
-  out.k2 = -d / r2;
+  out.k1 = -c * inv_r2;
+  out.k2 = -d * inv_r2;
+  if (!lmi_vars) {
+    out.valid = std::isfinite(out.k1) && std::isfinite(out.k2);
+    return out;
+  }
   const double f = (1.0 - shrink) / det;
   out.x11 = f * d;
   out.x12 = -f * c;
@@ -131,22 +158,27 @@ Eigen::Matrix2d expm_companion(double a21, double a22, double t) {
   const double mu = 0.5 * a22;
   const double d2 = mu * mu + a21;
   const double x = d2 * t * t;
-  double c, s;
+  // gc = e^(mu t) c, gs = e^(mu t) s. The real case takes two exponentials, e^((mu +- delta) t),
+  // instead of exp, cosh and sinh (the evaluation's inner loop; the relative cancellation
+  // error of (e+ - e-) / 2 delta is eps / (delta t) < 1e-11 above the series' range).
+  double gc, gs;
   if (std::abs(x) < 1e-8) {
-    c = 1.0 + 0.5 * x;
-    s = t * (1.0 + x / 6.0);
+    const double g = std::exp(mu * t);
+    gc = g * (1.0 + 0.5 * x);
+    gs = g * t * (1.0 + x / 6.0);
   } else if (d2 > 0) {
     const double d = std::sqrt(d2);
-    c = std::cosh(d * t);
-    s = std::sinh(d * t) / d;
+    const double ep = std::exp((mu + d) * t), em = std::exp((mu - d) * t);
+    gc = 0.5 * (ep + em);
+    gs = 0.5 * (ep - em) / d;
   } else {
     const double w = std::sqrt(-d2);
-    c = std::cos(w * t);
-    s = std::sin(w * t) / w;
+    const double g = std::exp(mu * t);
+    gc = g * std::cos(w * t);
+    gs = g * std::sin(w * t) / w;
   }
-  const double g = std::exp(mu * t);
   Eigen::Matrix2d E;
-  E << g * (c - s * mu), g * s, g * s * a21, g * (c + s * (a22 - mu));
+  E << gc - gs * mu, gs, gs * a21, gc + gs * (a22 - mu);
   return E;
 }
 
@@ -218,10 +250,10 @@ Evaluator::Evaluator(const model::Model& nominal, const config::Scenario& s)
   points_ = o.horizon_points;
   h_ = points_ > 1 ? o.horizon_s / (points_ - 1) : 0.0;
   for (int i = 0; i < 12; ++i) tau_max_(i) = s.plant.tau_max[static_cast<std::size_t>(i)];
-  weights_ = control::dof_weights(s.hinf);
-  param_ = o.parametrization;
-  per_dof_ = param_ == config::Parametrization::kStructured ? kStructuredPerDof : kPerDof;
-  s_max_ = o.s_max;
+  weights_ = space_.weights();
+  param_ = space_.parametrization();
+  per_dof_ = space_.per_dof();
+  s_max_ = space_.s_max();
   epsilon_ = o.cost_epsilon;
   double rho2_max = 0, f_max = 0;
   for (const auto& w : weights_) {
@@ -301,25 +333,38 @@ bool Evaluator::dof_vars(int i, const double* x, double* p, double* v, DofDesign
 Evaluation Evaluator::evaluate(const double* x) {
   Evaluation ev;
   double gamma2 = 0, gamma2_sum = 0, v_sum = 0;
-  std::array<double, kDof> ke{}, kde{}, xe{}, xd{};
+  std::array<double, kDof> ke, kde, xe, xd;  // every entry set in the DOF loop below
   std::array<Eigen::Matrix2d, kDof> phi;
   for (int i = 0; i < kDof; ++i) {
     const auto k = static_cast<std::size_t>(i);
     double p = 0, v = 0, k1 = 0, k2 = 0, g2 = 0;
     DofDesignVars d;
-    const bool have = dof_vars(i, x, &p, &v, &d);
+    bool have = false;
+    if (param_ == config::Parametrization::kStructured) {
+      // K and the level only: X and W (for the wire) are derived in gains().
+      const double* c = x + per_dof_ * i;
+      p = c[0];
+      v = c[1];
+      d = structured_design(p, v, c[2], weights_[k], control::kSeedShrink, false);
+      have = d.valid;
+    } else {
+      have = dof_vars(i, x, &p, &v, &d);
+    }
     if (traits_.uses_hinf) {
       double excess = 0;
-      if (have) {
+      if (have && param_ == config::Parametrization::kStructured) {
+        // The design's level (s gamma*)^2: what the Riccati solution guarantees, exact in
+        // (p, v, s); K is the design's. A valid design is LMI-feasible by construction (the
+        // stabilising Riccati solution exists; tests/optimizer/evaluation_test.cpp checks the
+        // LMI and a frequency sweep on random candidates), so (19) costs nothing here. The
+        // LMI's own gamma at the shrunk X can sit a little below the level and would make the
+        // cost depend on v through the shrink where the level does not.
+        excess = 0;
+        k1 = d.k1;
+        k2 = d.k2;
+        g2 = d.level2;
+      } else if (have) {
         g2 = dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, weights_[k], &excess, &k1, &k2);
-        if (param_ == config::Parametrization::kStructured) {
-          // The design's level (s gamma*)^2: what the Riccati solution guarantees, exact in
-          // (p, v, s). The LMI above certifies the candidate; its own gamma at the shrunk X
-          // can sit a little below the level and would make the cost depend on v through the
-          // shrink where the level does not.
-          const double level = x[per_dof_ * i + 2] * control::gamma_star(p, v, weights_[k]);
-          g2 = level * level;
-        }
       } else {
         excess = kHugeExcess;  // structured: a design that cannot exist (bad input)
         g2 = kInf;
@@ -354,7 +399,7 @@ Evaluation Evaluator::evaluate(const double* x) {
       const auto k = static_cast<std::size_t>(i);
       acc(i) = ke[k] * xe[k] + kde[k] * xd[k];
     }
-    tau.noalias() = bm_ * acc;
+    tau.noalias() = bm_.lazyProduct(acc);  // inlined fixed-size product (no GEMV call)
     tau += b0_;
     if (n == 0) ev.tau_now = tau;
     for (int i = 0; i < kDof; ++i) {

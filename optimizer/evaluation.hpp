@@ -126,15 +126,20 @@ double dof_gamma2(double p, double v, double l11, double l21, double l22, double
 struct DofDesignVars {
   double x11 = 0, x12 = 0, x22 = 0, w1 = 0, w2 = 0;  ///< X (shrunk inside the boundary), W
   double k1 = 0, k2 = 0;                             ///< K = W X^-1 = the Riccati gain
+  double level2 = 0;                                 ///< the design's gamma^2, (s gamma*(p, v))^2
   bool valid = false;
 };
 
 /// The structured space's design of one DOF: the closed-form weighted Riccati solution at
 /// gamma = s gamma*(p, v, w) (control::riccati_closed_form, inlined without its diagnostics),
 /// X = (1 - shrink) P^-1, W = K X. valid = false if the design is infeasible (s <= 1 or bad
-/// input). No allocation.
+/// input). No allocation. lmi_vars = false: K and the level only (X, W left 0).
 DofDesignVars structured_design(double p, double v, double s, const control::HinfWeights& w,
-                                double shrink = control::kSeedShrink);
+                                double shrink = control::kSeedShrink, bool lmi_vars = true);
+
+/// The positive part of -lambda_min(R) of (19) for a DOF's LMI variables (0: LMI holds),
+/// without the divisions of dof_gamma2_x (the structured space's certificate).
+double dof_lmi_excess(double p, double v, const DofDesignVars& d, const control::HinfWeights& w);
 
 /// The level factor s with K = the Riccati gain at s gamma*(p, v, w) (the inverse of
 /// structured_design's K), or NaN if K is not such a gain.

@@ -121,7 +121,7 @@ def main():
     for k in (0, 1):
         ax[k].set_xscale("log")
         ax[k].set_yscale("log")
-        ax[k].set_ylabel("best cost: gamma^2 when feasible (-)")
+        ax[k].set_ylabel("best cost (-): gamma^2 (direct) or max + eps sum (structured)")
         ax[k].grid(True, which="both", alpha=0.3)
     ax[0].axvline(budget, color="0.5", lw=0.8, ls=":")
     ax[2].axhline(1.0, color="k", lw=0.8)

@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
     j["ee_error_rms_m"] = r.ee_error_rms_m;
     j["ee_error_final_m"] = r.ee_error_final_m;
     j["ee_error_max_m"] = r.ee_error_max_m;
+    j["ee_error_max_after_step_m"] = r.ee_error_max_after_step_m;
     j["tau_max_abs"] = to_vec(r.tau_max_abs);
     j["tau_limit_violations"] = r.tau_limit_violations;
     j["saturated_steps"] = r.saturated_steps;

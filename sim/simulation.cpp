@@ -162,6 +162,7 @@ RunSummary Simulation::summary() const {
     r.ee_error_rms_m = c.ee_rms();
     r.ee_error_final_m = c.ee_last;
     r.ee_error_max_m = c.ee_max;
+    r.ee_error_max_after_step_m = c.ee_max_after_step;
     r.saturated_steps = c.saturated_steps;
     r.hinf_share_p50 = c.share_quantile(0.5);
     r.hinf_share_p99 = c.share_quantile(0.99);

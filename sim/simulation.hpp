@@ -43,6 +43,7 @@ struct RunSummary {
   double ee_error_rms_m = 0;
   double ee_error_final_m = 0;
   double ee_error_max_m = 0;
+  double ee_error_max_after_step_m = 0;  ///< from the first disturbance step on
   Vec12 tau_max_abs = Vec12::Zero();
   std::uint64_t tau_limit_violations = 0;
   std::uint64_t saturated_steps = 0;

@@ -81,6 +81,28 @@ TEST(Solver, EveryAlgorithmImprovesOnTheSeedAndNoneBeatsReference) {
   }
 }
 
+// Every algorithm also takes the paper's direct 84-number space: a point of the right length,
+// feasible (the seed is among the starts), within the budget, never below reference.
+TEST(Solver, EveryAlgorithmWorksInTheDirectSpaceToo) {
+  const auto s = grasp({"optimizer.parametrization=direct"});
+  const auto truth = uvms::model::load_model_params(s);
+  const uvms::model::Model nominal{uvms::model::nominal_params(truth, s)};
+  const Snapshot snap = harness_snapshot(s, 5500);
+  uvms::opt::GainsSolver r(nominal, s, 0, uvms::config::OptAlgorithm::kReference);
+  const double ref_cost = r.solve(snap, 0, {}, 3000).eval.cost;
+  for (auto a : {uvms::config::OptAlgorithm::kWolfPack, uvms::config::OptAlgorithm::kGwo,
+                 uvms::config::OptAlgorithm::kPso, uvms::config::OptAlgorithm::kGa,
+                 uvms::config::OptAlgorithm::kAco, uvms::config::OptAlgorithm::kKleinman}) {
+    uvms::opt::GainsSolver solver(nominal, s, 0, a);
+    const auto sol = solver.solve(snap, 0, {}, 3000);
+    EXPECT_EQ(sol.x.size(), static_cast<std::size_t>(uvms::opt::kDim)) << solver.algorithm().name();
+    EXPECT_TRUE(sol.eval.feasible) << solver.algorithm().name();
+    EXPECT_LE(sol.evals, 3000u);
+    EXPECT_LE(sol.eval.cost, sol.gains.seed_cost) << solver.algorithm().name();
+    EXPECT_GE(sol.eval.cost, ref_cost * (1 - 1e-9)) << solver.algorithm().name();
+  }
+}
+
 TEST(Solver, SameSeedSameSolutionAndWarmStartNeverWorse) {
   Fixture f;
   const Snapshot snap = harness_snapshot(f.s, 2000);
