@@ -24,6 +24,17 @@ void Validate(SectionChecker& c, const ProcessConfig& s) {
 }
 
 void Validate(SectionChecker& c, const Scenario& s) {
+  // The Riccati design's W = K X is [0, -1/rho^2] (times 1 - 1e-3): inside the gains' W bound,
+  // or the controller would reject every solution of the structured space.
+  for (int group = 0; group < 2; ++group) {
+    const double rho = resolved_weights(s.hinf, group).rho;
+    if (1.0 / (rho * rho) > s.gains.w_max) {
+      c.fail({"hinf", group == 0 ? "vehicle" : "arm", "rho"},
+             detail::cat("rho = ", format_number(rho), " gives W = -1/rho^2 = ",
+                         std::to_string(-1.0 / (rho * rho)), " outside gains.w_max = ",
+                         format_number(s.gains.w_max), ": raise gains.w_max or rho"));
+    }
+  }
   std::map<std::string, std::size_t> seen;
   for (std::size_t i = 0; i < s.processes.size(); ++i) {
     if (!seen.emplace(s.processes[i].name, i).second) {

@@ -240,6 +240,10 @@ TEST(Loader, HinfWeightsNeedTheCustomPresetAndResolvePerGroup) {
   HinfSection unit;
   unit.weights = HinfPreset::kUnit;
   EXPECT_EQ(resolved_weights(unit, 0), (HinfGroupWeights{.c_e = 1, .c_de = 1, .rho = 1}));
+  EXPECT_EQ(parse_error("hinf:\n  weights: custom\n  arm: {rho: 0.05}\n"),
+            "test.yaml:3: hinf.arm.rho: rho = 0.05 gives W = -1/rho^2 = -400.000000 outside "
+            "gains.w_max "
+            "= 100: raise gains.w_max or rho");
   EXPECT_EQ(parse_error("optimizer:\n  parametrization: cholesky\n").substr(0, 40),
             std::string("test.yaml:2: optimizer.parametrization: ").substr(0, 40));
 }

@@ -457,7 +457,9 @@ TEST(WeightedGammaStar, PeakAndLevelMatchABruteForceSweep) {
     const double f_cf = weighted_open_loop_norm_sq(c.p, c.v, w, &s_cf);
     EXPECT_NEAR(f_cf, f_bf, 1e-7 * f_bf) << c.p << " " << c.v;
     EXPECT_GE(f_cf, f_bf * (1 - 1e-12));  // the closed form is the supremum, not a grid point
-    if (s_bf > 0.0) EXPECT_NEAR(s_cf, s_bf, 1e-3 * s_bf + 1e-9) << c.p << " " << c.v;
+    if (s_bf > 0.0) {
+      EXPECT_NEAR(s_cf, s_bf, 1e-3 * s_bf + 1e-9) << c.p << " " << c.v;
+    }
     const double g = gamma_star(c.p, c.v, w);
     EXPECT_LT(g, w.rho);
     EXPECT_NEAR(g * g, w.rho * w.rho * f_bf / (w.rho * w.rho + f_bf), 1e-7 * g * g);

@@ -41,20 +41,6 @@ void chol(const Eigen::Matrix2d& X, double& l11, double& l21, double& l22) {
 
 // A snapshot of the harness's closed loop at step k (state, reference, estimate of state k).
 
-std::vector<std::string> gain_sets() {
-  std::vector<std::string> v;
-  if (const char* e = std::getenv("GAIN_SETS")) {
-    std::string all = e;
-    std::size_t pos;
-    while ((pos = all.find(';')) != std::string::npos) {
-      v.push_back(all.substr(0, pos));
-      all.erase(0, pos + 1);
-    }
-    if (!all.empty()) v.push_back(all);
-  }
-  return v;
-}
-
 }  // namespace
 
 TEST(DofGamma, ClosedFormMatchesTheRiccatiDesignAndGammaStar) {

@@ -74,7 +74,9 @@ TEST(Solver, EveryAlgorithmImprovesOnTheSeedAndNoneBeatsReference) {
     EXPECT_LE(sol.evals, 20000u);
     EXPECT_GE(sol.eval.cost, ref_cost * (1 - 1e-9)) << solver.algorithm().name()
                                                     << " beat reference";
-    if (a == uvms::config::OptAlgorithm::kWolfPack) EXPECT_LT(sol.eval.cost, 1.02 * ref_cost);
+    if (a == uvms::config::OptAlgorithm::kWolfPack) {
+      EXPECT_LT(sol.eval.cost, 1.02 * ref_cost);
+    }
     std::printf("%-10s cost %.6g (seed %.6g, reference %.6g, ratio %.4f) evals %llu, %.1f ms\n",
                 solver.algorithm().name().c_str(), sol.eval.cost, seed_cost, ref_cost,
                 sol.eval.cost / ref_cost, static_cast<unsigned long long>(sol.evals), ms);
