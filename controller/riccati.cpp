@@ -508,16 +508,10 @@ double weighted_open_loop_norm_sq(double p, double v, const HinfWeights& w, doub
     if (peak_s != nullptr) *peak_s = 0.0;
     return kInf;
   }
-  const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de;
-  // Stationary points of a(s): c_de^2 s^2 + 2 c_e^2 s - k0 = 0, k0 = c_de^2 p^2 + c_e^2 (2p - v^2).
-  // k0 <= 0: both roots <= 0 and a falls on s >= 0 (peak at 0); else the positive root,
-  // rationalised: s* = k0 / (c_e^2 + sqrt(c_e^4 + c_de^2 k0)).
-  const double k0 = cde2 * p * p + ce2 * (2.0 * p - v * v);
   double s = 0.0;
-  if (k0 > 0.0) s = k0 / (ce2 + std::sqrt(ce2 * ce2 + cde2 * k0));
+  const double F = detail::weighted_peak_norm_sq(p, v, w.c_e * w.c_e, w.c_de * w.c_de, &s);
   if (peak_s != nullptr) *peak_s = s;
-  const double den = (p - s) * (p - s) + v * v * s;
-  return (ce2 + cde2 * s) / den;
+  return F;
 }
 
 double gamma_star(double p, double v, const HinfWeights& w) {
@@ -530,29 +524,36 @@ double gamma_star(double p, double v, const HinfWeights& w) {
   return std::sqrt(r2 * F / (r2 + F));
 }
 
-HinfResult solve_hinf_riccati(double p, double v, double gamma, const HinfWeights& w,
-                              const RiccatiOptions& options) {
+namespace {
+
+/// The weighted per-DOF form of a general route: B1 = b, B2 = b / rho, CtC = C1'C1, then K
+/// rescaled. `route(A, B1, B2, CtC, gamma)` is one of the general solvers.
+template <class Route>
+HinfResult weighted_route(double p, double v, double gamma, const HinfWeights& w, Route route) {
   if (!weights_valid(w)) {
     HinfResult r;
     r.gamma = gamma;
     return r;
   }
   const Mat2 A = error_model_a(p, v);
-  HinfResult r = solve_hinf_riccati(A, unit_b(), unit_b() / w.rho, weight_ctc(w), gamma, options);
+  HinfResult r = route(A, unit_b(), Vec2(unit_b() / w.rho), weight_ctc(w), gamma);
   reweight(A, w.rho, r);
   return r;
 }
 
+}  // namespace
+
+HinfResult solve_hinf_riccati(double p, double v, double gamma, const HinfWeights& w,
+                              const RiccatiOptions& options) {
+  return weighted_route(p, v, gamma, w,
+                        [&](const Mat2& A, const Vec2& B1, const Vec2& B2, const Mat2& CtC,
+                            double g) { return solve_hinf_riccati(A, B1, B2, CtC, g, options); });
+}
+
 HinfResult solve_hinf_hamiltonian(double p, double v, double gamma, const HinfWeights& w) {
-  if (!weights_valid(w)) {
-    HinfResult r;
-    r.gamma = gamma;
-    return r;
-  }
-  const Mat2 A = error_model_a(p, v);
-  HinfResult r = solve_hinf_hamiltonian(A, unit_b(), unit_b() / w.rho, weight_ctc(w), gamma);
-  reweight(A, w.rho, r);
-  return r;
+  return weighted_route(p, v, gamma, w,
+                        [](const Mat2& A, const Vec2& B1, const Vec2& B2, const Mat2& CtC,
+                           double g) { return solve_hinf_hamiltonian(A, B1, B2, CtC, g); });
 }
 
 HinfResult riccati_closed_form(double p, double v, double gamma, const HinfWeights& w) {
@@ -566,22 +567,11 @@ HinfResult riccati_closed_form(double p, double v, double gamma, const HinfWeigh
   const double kappa = 1.0 / (gamma * gamma) - 1.0 / (w.rho * w.rho);
   const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de;
   const Mat2 A = error_model_a(p, v);
-  const double disc1 = p * p - kappa * ce2;
-  if (!(disc1 > 0.0)) {
+  double a = 0, c = 0, d = 0, root1 = 0, root2 = 0;
+  if (!detail::closed_form_p(p, v, kappa, ce2, cde2, &a, &c, &d, &root1, &root2)) {
     r.status = RiccatiStatus::kNotConverged;
     return r;
   }
-  const double root1 = std::sqrt(disc1);
-  const double c = ce2 / (p + root1);
-  const double m = 2.0 * c + cde2;
-  const double disc2 = v * v - kappa * m;
-  if (!(disc2 > 0.0)) {
-    r.status = RiccatiStatus::kNotConverged;
-    return r;
-  }
-  const double root2 = std::sqrt(disc2);
-  const double d = m / (v + root2);
-  const double a = v * c + p * d - kappa * c * d;
   r.P << a, c, c, d;
   r.K = Row2(-c, -d) / (w.rho * w.rho);
   const Mat2 G = kappa * unit_b() * unit_b().transpose();

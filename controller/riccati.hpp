@@ -19,6 +19,7 @@
 // reported in HinfResult::status (the optimiser calls the solver in its inner loop).
 
 #include <Eigen/Core>
+#include <cmath>
 
 namespace uvms::control {
 
@@ -141,6 +142,37 @@ struct HinfWeights {
   double rho = 1.0;
   bool operator==(const HinfWeights&) const = default;
 };
+
+namespace detail {
+/// The arithmetic of weighted_open_loop_norm_sq and riccati_closed_form without their input
+/// checks and diagnostics, shared with the optimiser's evaluation (its inner loop) so that the
+/// formulas exist once. ce2 = c_e^2, cde2 = c_de^2; p, v > 0.
+inline double weighted_peak_norm_sq(double p, double v, double ce2, double cde2, double* peak_s) {
+  // Stationary points of a(s): c_de^2 s^2 + 2 c_e^2 s - k0 = 0, k0 = c_de^2 p^2 + c_e^2 (2p - v^2).
+  // k0 <= 0: both roots <= 0 and a falls on s >= 0 (peak at 0); else the positive root,
+  // rationalised: s* = k0 / (c_e^2 + sqrt(c_e^4 + c_de^2 k0)).
+  const double k0 = cde2 * p * p + ce2 * (2.0 * p - v * v);
+  const double s = k0 > 0.0 ? k0 / (ce2 + std::sqrt(ce2 * ce2 + cde2 * k0)) : 0.0;
+  *peak_s = s;
+  return (ce2 + cde2 * s) / ((p - s) * (p - s) + v * v * s);
+}
+/// P = [a c; c d] of the closed form at kappa = 1/gamma^2 - 1/rho^2 and the two square roots
+/// (the worst-case loop is [0 1; -root1 -root2]); false if a discriminant is <= 0.
+inline bool closed_form_p(double p, double v, double kappa, double ce2, double cde2, double* a,
+                          double* c, double* d, double* root1, double* root2) {
+  const double disc1 = p * p - kappa * ce2;
+  if (!(disc1 > 0.0)) return false;
+  *root1 = std::sqrt(disc1);
+  *c = ce2 / (p + *root1);
+  const double m = 2.0 * *c + cde2;
+  const double disc2 = v * v - kappa * m;
+  if (!(disc2 > 0.0)) return false;
+  *root2 = std::sqrt(disc2);
+  *d = m / (v + *root2);
+  *a = v * *c + p * *d - kappa * *c * *d;
+  return true;
+}
+}  // namespace detail
 
 /// F_w(p, v) = sup_w |C G0(jw)|^2 with G0 = 1 / (-w^2 + j v w + p), C = diag(c_e, c_de): the
 /// squared H-infinity norm of w -> [c_e e; c_de de] with u = 0. Written in s = w^2,

@@ -146,21 +146,15 @@ struct Run {
   std::vector<TimedPoint> trace;  // every improvement, timed, plus the end
 };
 
-// GainsSolver::solve with the same options (seed from the period, the warm start first, then
-// the feasible seed), but through a cost wrapper that times every improvement: the library
+// GainsSolver::solve with the same options (GainsSolver::options: seed from the period, the
+// warm start first, then the feasible seed), but through a cost wrapper that times every improvement: the library
 // keeps no clock, and the time to reach a level is part of Case 2. compare_test checks that
 // the result equals GainsSolver::solve's.
-Run timed_solve(GainsSolver& g, const config::Scenario& s, const Snapshot& snap,
-                std::uint64_t period, const std::vector<double>* warm, std::uint64_t budget) {
+Run timed_solve(GainsSolver& g, const Snapshot& snap, std::uint64_t period,
+                const std::vector<double>* warm, std::uint64_t budget) {
   Evaluator& ev = g.evaluator();
   ev.prepare(snap);
-  SolveOptions o;
-  o.max_evals = budget;
-  o.seed = solve_seed(s.seed, g.instance(), period);
-  o.trace = true;
-  if (warm && !warm->empty()) o.starts.push_back(*warm);
-  if (s.optimizer.seed_start) o.starts.push_back(ev.seed());
-  o.feasible_below = ev.infeasible_offset();
+  const SolveOptions o = g.options(period, warm, {}, budget, true);
   Run r;
   r.trace.reserve(1024);
   std::uint64_t n = 0;
@@ -535,7 +529,7 @@ int run_compare(const CompareArgs& args) {
     for (std::size_t i = 0; i < ns; ++i) {
       for (std::uint64_t rep = 0; rep < repeats; ++rep) {
         GainsSolver g(models.nominal, s, 0, a);  // fresh: cold, no warm start
-        Rec r{a, i, rep, timed_solve(g, s, snaps[i], rep, nullptr, budget)};
+        Rec r{a, i, rep, timed_solve(g, snaps[i], rep, nullptr, budget)};
         if (a == OptAlgorithm::kReference && r.run.cost < ref_cost[i]) {
           ref_cost[i] = r.run.cost;
           ref_x[i] = r.run.x;
@@ -604,10 +598,10 @@ int run_compare(const CompareArgs& args) {
       std::vector<double> init_ratio, final_ratio, to2, to2_ms;
       for (std::uint64_t rep = 0; rep < repeats; ++rep) {
         GainsSolver g(models.nominal, s, 0, OptAlgorithm::kWolfPack);
-        const Run prev = timed_solve(g, s, snaps[before], rep, nullptr, budget);
+        const Run prev = timed_solve(g, snaps[before], rep, nullptr, budget);
         g.evaluator().prepare(snaps[after]);
         const Evaluation e0 = g.evaluator().evaluate(prev.x.data());
-        const Run next = timed_solve(g, s, snaps[after], rep + 1, &prev.x, budget);
+        const Run next = timed_solve(g, snaps[after], rep + 1, &prev.x, budget);
         const double ref = ref_cost[after];
         const auto hit = reach(next.trace, (1 + kWithin) * ref);
         init_ratio.push_back(e0.cost / ref);

@@ -50,20 +50,6 @@ double dof_gamma2_x(double p, double v, double x11, double x12, double x22, doub
   return kInf;
 }
 
-double dof_lmi_excess(double p, double v, const DofDesignVars& d, const control::HinfWeights& w) {
-  // R of dof_gamma2_x; only its sign is needed here (no division).
-  const double x11 = d.x11, x12 = d.x12, x22 = d.x22, w1 = d.w1, w2 = d.w2;
-  const double ax21 = -p * x11 - v * x12, ax22 = -p * x12 - v * x22;
-  const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de, r2 = w.rho * w.rho;
-  const double r11 = -(2.0 * x12 + ce2 * x11 * x11 + cde2 * x12 * x12 + r2 * w1 * w1);
-  const double r12 = -(x22 + ax21 + w1 + ce2 * x11 * x12 + cde2 * x12 * x22 + r2 * w1 * w2);
-  const double r22 = -(2.0 * ax22 + 2.0 * w2 + ce2 * x12 * x12 + cde2 * x22 * x22 + r2 * w2 * w2);
-  if (r11 > 0 && r11 * r22 - r12 * r12 > 0) return 0.0;
-  const double half_tr = 0.5 * (r11 + r22);
-  const double rad = std::sqrt(0.25 * (r11 - r22) * (r11 - r22) + r12 * r12);
-  return std::max(rad - half_tr, std::numeric_limits<double>::min());
-}
-
 double dof_gamma2(double p, double v, double l11, double l21, double l22, double w1, double w2,
                   const control::HinfWeights& w, double* excess, double* k1, double* k2) {
   return dof_gamma2_x(p, v, l11 * l11, l11 * l21, l21 * l21 + l22 * l22, w1, w2, w, excess, k1,
@@ -82,26 +68,22 @@ DofDesignVars structured_design(double p, double v, double s, const control::Hin
       !std::isfinite(s) || !(w.rho > 0.0)) {
     return out;
   }
-  // control::gamma_star and control::riccati_closed_form inlined without their checks and
-  // diagnostics (the evaluation's inner loop): F_w at its peak s*, 1/gamma*^2 = 1/F + 1/rho^2,
-  // level^2 = s^2 gamma*^2, kappa = 1/level^2 - 1/rho^2; no square root for the level itself.
+  // gamma_star and riccati_closed_form without their checks and diagnostics (the evaluation's
+  // inner loop; the shared arithmetic is control::detail's): F_w at its peak s*,
+  // 1/gamma*^2 = 1/F + 1/rho^2, level^2 = s^2 gamma*^2, kappa = 1/level^2 - 1/rho^2; no square
+  // root for the level itself.
   const double ce2 = w.c_e * w.c_e, cde2 = w.c_de * w.c_de;
-  const double k0 = cde2 * p * p + ce2 * (2.0 * p - v * v);
-  const double peak = k0 > 0.0 ? k0 / (ce2 + std::sqrt(ce2 * ce2 + cde2 * k0)) : 0.0;
-  const double F = (ce2 + cde2 * peak) / ((p - peak) * (p - peak) + v * v * peak);
+  double peak = 0;
+  const double F = control::detail::weighted_peak_norm_sq(p, v, ce2, cde2, &peak);
   const double inv_r2 = 1.0 / (w.rho * w.rho);
   const double level2 = s * s / (1.0 / F + inv_r2);
   out.level2 = level2;
   if (!(level2 > 0.0) || !std::isfinite(level2)) return out;
   const double kappa = 1.0 / level2 - inv_r2;
-  const double disc1 = p * p - kappa * ce2;
-  if (!(disc1 > 0.0)) return out;
-  const double c = ce2 / (p + std::sqrt(disc1));
-  const double m = 2.0 * c + cde2;
-  const double disc2 = v * v - kappa * m;
-  if (!(disc2 > 0.0)) return out;
-  const double d = m / (v + std::sqrt(disc2));
-  const double a = v * c + p * d - kappa * c * d;
+  double a = 0, c = 0, d = 0, root1 = 0, root2 = 0;
+  if (!control::detail::closed_form_p(p, v, kappa, ce2, cde2, &a, &c, &d, &root1, &root2)) {
+    return out;
+  }
   const double det = a * d - c * c;
   if (!(a > 0.0) || !(det > 0.0) || !std::isfinite(det)) return out;
   out.k1 = -c * inv_r2;
@@ -250,17 +232,13 @@ Evaluator::Evaluator(const model::Model& nominal, const config::Scenario& s)
   points_ = o.horizon_points;
   h_ = points_ > 1 ? o.horizon_s / (points_ - 1) : 0.0;
   for (int i = 0; i < 12; ++i) tau_max_(i) = s.plant.tau_max[static_cast<std::size_t>(i)];
-  weights_ = space_.weights();
-  param_ = space_.parametrization();
-  per_dof_ = space_.per_dof();
-  s_max_ = space_.s_max();
   epsilon_ = o.cost_epsilon;
   double rho2_max = 0, f_max = 0;
-  for (const auto& w : weights_) {
+  for (const auto& w : space_.weights()) {
     rho2_max = std::max(rho2_max, w.rho * w.rho);
     f_max = std::max(f_max, control::weighted_open_loop_norm_sq(s.gains.p_min, s.gains.v_min, w));
   }
-  hinf_cap_ = s_max_ * s_max_ * rho2_max;
+  hinf_cap_ = space_.s_max() * space_.s_max() * rho2_max;
   u0_cap_ = std::isfinite(f_max) && f_max > 0 ? f_max : 1.0;
 
   // The observer's Mbar: M_q at its state 0, the scenario's initial state.
@@ -273,13 +251,12 @@ Evaluator::Evaluator(const model::Model& nominal, const config::Scenario& s)
   mbar_diag_ = data_.M_q.diagonal();
 
   const auto& g = s.gains;
-  bounds_ = space_.bounds();
   seed_ = encode(control::default_gains(g, s.hinf));
-  if (param_ == config::Parametrization::kStructured) {
+  if (structured()) {
     // The seed's level factor exactly (encode recovers it from K only up to round-off).
     for (int i = 0; i < kDof; ++i) {
-      seed_[static_cast<std::size_t>(per_dof_ * i + 2)] =
-          std::clamp(g.gamma_factor, kMinLevelFactor, s_max_);
+      seed_[static_cast<std::size_t>(per_dof() * i + 2)] =
+          std::clamp(g.gamma_factor, kMinLevelFactor, space_.s_max());
     }
   }
   prepare(Snapshot{.q = q0});
@@ -289,8 +266,8 @@ void Evaluator::prepare(const Snapshot& snap) {
   snap_ = snap;
   traits_ = control::law_traits(snap.law);
   level_cap_ = traits_.uses_hinf ? hinf_cap_ : u0_cap_;
-  const double mean_tie = param_ == config::Parametrization::kStructured ? kVelocityTieBreak : 0.0;
-  const double eps = param_ == config::Parametrization::kStructured ? epsilon_ : 0.0;
+  const double mean_tie = structured() ? kVelocityTieBreak : 0.0;
+  const double eps = structured() ? epsilon_ : 0.0;
   infeasible_offset_ = (1.0 + mean_tie) * (1.0 + kDof * eps) * (1.0 + 1e-3) * level_cap_;
 
   observer::inertia_rate(model_, data_, snap.q, snap.dq, rate_);
@@ -313,12 +290,14 @@ void Evaluator::prepare(const Snapshot& snap) {
   de_ = snap.dq - snap.dq_d;
 }
 
-bool Evaluator::dof_vars(int i, const double* x, double* p, double* v, DofDesignVars* d) const {
-  const double* c = x + per_dof_ * i;
+bool Evaluator::dof_vars(int i, const double* x, bool lmi_vars, double* p, double* v,
+                         DofDesignVars* d) const {
+  const double* c = x + per_dof() * i;
   *p = c[0];
   *v = c[1];
-  if (param_ == config::Parametrization::kStructured) {
-    *d = structured_design(c[0], c[1], c[2], weights_[static_cast<std::size_t>(i)]);
+  if (structured()) {
+    *d = structured_design(c[0], c[1], c[2], space_.weights()[static_cast<std::size_t>(i)],
+                           control::kSeedShrink, lmi_vars);
     return d->valid;
   }
   d->x11 = c[2] * c[2];
@@ -339,20 +318,11 @@ Evaluation Evaluator::evaluate(const double* x) {
     const auto k = static_cast<std::size_t>(i);
     double p = 0, v = 0, k1 = 0, k2 = 0, g2 = 0;
     DofDesignVars d;
-    bool have = false;
-    if (param_ == config::Parametrization::kStructured) {
-      // K and the level only: X and W (for the wire) are derived in gains().
-      const double* c = x + per_dof_ * i;
-      p = c[0];
-      v = c[1];
-      d = structured_design(p, v, c[2], weights_[k], control::kSeedShrink, false);
-      have = d.valid;
-    } else {
-      have = dof_vars(i, x, &p, &v, &d);
-    }
+    // Structured: K and the level only; X and W (for the wire) are derived in gains().
+    const bool have = dof_vars(i, x, false, &p, &v, &d);
     if (traits_.uses_hinf) {
       double excess = 0;
-      if (have && param_ == config::Parametrization::kStructured) {
+      if (have && structured()) {
         // The design's level (s gamma*)^2: what the Riccati solution guarantees, exact in
         // (p, v, s); K is the design's. A valid design is LMI-feasible by construction (the
         // stabilising Riccati solution exists; tests/optimizer/evaluation_test.cpp checks the
@@ -364,7 +334,7 @@ Evaluation Evaluator::evaluate(const double* x) {
         k2 = d.k2;
         g2 = d.level2;
       } else if (have) {
-        g2 = dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, weights_[k], &excess, &k1, &k2);
+        g2 = dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, space_.weights()[k], &excess, &k1, &k2);
       } else {
         excess = kHugeExcess;  // structured: a design that cannot exist (bad input)
         g2 = kInf;
@@ -372,7 +342,7 @@ Evaluation Evaluator::evaluate(const double* x) {
       ev.lmi_excess += finite_or_huge(excess);
       if (excess != 0) g2 = kInf;
     } else {
-      g2 = control::weighted_open_loop_norm_sq(p, v, weights_[k]);
+      g2 = control::weighted_open_loop_norm_sq(p, v, space_.weights()[k]);
     }
     ev.gamma2_dof(i) = g2;
     if (std::isfinite(g2)) {
@@ -420,7 +390,7 @@ Evaluation Evaluator::evaluate(const double* x) {
                            ev.stability_excess + ev.observer_excess;
   ev.feasible = violation == 0 && std::isfinite(gamma2);
   double feasible_cost = gamma2;
-  if (param_ == config::Parametrization::kStructured) {
+  if (structured()) {
     feasible_cost = gamma2 * (1.0 + kVelocityTieBreak * v_sum / kDof) + epsilon_ * gamma2_sum;
   }
   ev.cost = ev.feasible ? feasible_cost : infeasible_offset_ + std::min(violation, 1e12);
@@ -432,7 +402,7 @@ control::GainSet Evaluator::gains(const double* x) {
   for (int i = 0; i < kDof; ++i) {
     double p = 0, v = 0;
     DofDesignVars d;
-    dof_vars(i, x, &p, &v, &d);
+    dof_vars(i, x, true, &p, &v, &d);
     g.p(i) = p;
     g.v(i) = v;
     g.x11(i) = d.x11;
@@ -451,21 +421,21 @@ control::GainSet Evaluator::gains(const double* x) {
 std::vector<double> Evaluator::encode(const control::GainSet& g) const {
   std::vector<double> x(static_cast<std::size_t>(dim()));
   for (int i = 0; i < kDof; ++i) {
-    double* c = x.data() + per_dof_ * i;
-    if (param_ == config::Parametrization::kStructured) {
+    double* c = x.data() + per_dof() * i;
+    if (structured()) {
       // s from K (the Riccati gain of a structured design); anything else: the default factor.
       const double det = g.x11(i) * g.x22(i) - g.x12(i) * g.x12(i);
       double s = std::numeric_limits<double>::quiet_NaN();
       if (g.x11(i) > 0 && det > 0) {
         const double k1 = (g.w1(i) * g.x22(i) - g.w2(i) * g.x12(i)) / det;
         const double k2 = (g.w2(i) * g.x11(i) - g.w1(i) * g.x12(i)) / det;
-        s = level_factor_of(g.p(i), g.v(i), k1, k2, weights_[static_cast<std::size_t>(i)]);
+        s = level_factor_of(g.p(i), g.v(i), k1, k2, space_.weights()[static_cast<std::size_t>(i)]);
       }
       if (!std::isfinite(s)) s = scenario_.gains.gamma_factor;
       const double v[kStructuredPerDof] = {g.p(i), g.v(i), s};
       for (int j = 0; j < kStructuredPerDof; ++j) {
-        const auto d = static_cast<std::size_t>(per_dof_ * i + j);
-        c[j] = std::clamp(v[j], bounds_.lo[d], bounds_.hi[d]);
+        const auto d = static_cast<std::size_t>(per_dof() * i + j);
+        c[j] = std::clamp(v[j], bounds().lo[d], bounds().hi[d]);
       }
       continue;
     }
@@ -474,8 +444,8 @@ std::vector<double> Evaluator::encode(const control::GainSet& g) const {
     const double l22 = std::sqrt(std::max(g.x22(i) - l21 * l21, 0.0));
     const double v[kPerDof] = {g.p(i), g.v(i), l11, l21, l22, g.w1(i), g.w2(i)};
     for (int j = 0; j < kPerDof; ++j) {
-      const auto d = static_cast<std::size_t>(per_dof_ * i + j);
-      c[j] = std::clamp(v[j], bounds_.lo[d], bounds_.hi[d]);
+      const auto d = static_cast<std::size_t>(per_dof() * i + j);
+      c[j] = std::clamp(v[j], bounds().lo[d], bounds().hi[d]);
     }
   }
   return x;
@@ -496,13 +466,13 @@ Report20 Evaluator::report20(const double* x) {
     const auto k = static_cast<std::size_t>(i);
     double p = 0, v = 0, k1 = 0, k2 = 0, excess = 0;
     DofDesignVars d;
-    dof_vars(i, x, &p, &v, &d);
+    dof_vars(i, x, true, &p, &v, &d);
     if (traits_.uses_hinf && d.valid) {
-      dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, weights_[k], &excess, &k1, &k2);
+      dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, space_.weights()[k], &excess, &k1, &k2);
     }
     // sigma = z of the weighted output.
     const double u = k1 * e_(i) + k2 * de_(i);
-    const auto& w = weights_[k];
+    const auto& w = space_.weights()[k];
     s2 += w.c_e * w.c_e * e_(i) * e_(i) + w.c_de * w.c_de * de_(i) * de_(i) +
           w.rho * w.rho * u * u;
   }

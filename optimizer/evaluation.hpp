@@ -137,10 +137,6 @@ struct DofDesignVars {
 DofDesignVars structured_design(double p, double v, double s, const control::HinfWeights& w,
                                 double shrink = control::kSeedShrink, bool lmi_vars = true);
 
-/// The positive part of -lambda_min(R) of (19) for a DOF's LMI variables (0: LMI holds),
-/// without the divisions of dof_gamma2_x (the structured space's certificate).
-double dof_lmi_excess(double p, double v, const DofDesignVars& d, const control::HinfWeights& w);
-
 /// The level factor s with K = the Riccati gain at s gamma*(p, v, w) (the inverse of
 /// structured_design's K), or NaN if K is not such a gain.
 double level_factor_of(double p, double v, double k1, double k2, const control::HinfWeights& w);
@@ -195,16 +191,16 @@ class Evaluator {
   /// x of a gain set (X_i -> Cholesky factor), clamped into the bounds.
   std::vector<double> encode(const control::GainSet& g) const;
   /// The search box from the `gains` section (and s in [kMinLevelFactor, s_max]).
-  const Bounds& bounds() const { return bounds_; }
+  const Bounds& bounds() const { return space_.bounds(); }
   /// The feasible seed: the Riccati design at the default gains (controller/gains.hpp),
   /// pulled inside the LMI boundary, encoded.
   const std::vector<double>& seed() const { return seed_; }
   /// The search space, its length and per-DOF stride.
-  config::Parametrization parametrization() const { return param_; }
-  int dim() const { return kDof * per_dof_; }
-  int per_dof() const { return per_dof_; }
+  config::Parametrization parametrization() const { return space_.parametrization(); }
+  int dim() const { return space_.dim(); }
+  int per_dof() const { return space_.per_dof(); }
   const DesignSpace& space() const { return space_; }
-  const control::DofWeights& weights() const { return weights_; }
+  const control::DofWeights& weights() const { return space_.weights(); }
   /// The offset of the infeasible costs (above every feasible cost).
   double infeasible_offset() const { return infeasible_offset_; }
   /// The observer bandwidth rule at the prepared snapshot.
@@ -214,8 +210,11 @@ class Evaluator {
   double dt() const { return dt_; }
 
  private:
-  /// DOF i's p, v and LMI variables from x (either space); false if a structured design fails.
-  bool dof_vars(int i, const double* x, double* p, double* v, DofDesignVars* d) const;
+  /// DOF i's p, v, K and (lmi_vars) LMI variables from x (either space); false if a structured
+  /// design fails. The direct space's K is left to dof_gamma2_x.
+  bool dof_vars(int i, const double* x, bool lmi_vars, double* p, double* v,
+                DofDesignVars* d) const;
+  bool structured() const { return space_.parametrization() == config::Parametrization::kStructured; }
 
   const model::Model& model_;
   model::Data data_;
@@ -228,10 +227,6 @@ class Evaluator {
   double infeasible_offset_ = 1.0;
   double level_cap_ = 1.0;
   double hinf_cap_ = 1.0, u0_cap_ = 1.0;
-  control::DofWeights weights_{};
-  config::Parametrization param_ = config::Parametrization::kStructured;
-  int per_dof_ = kStructuredPerDof;
-  double s_max_ = 10.0;
   double epsilon_ = 1e-3;
   int points_ = 20;
   double h_ = 0.0;  // spacing of the horizon points (s)
@@ -245,7 +240,6 @@ class Evaluator {
   observer::InertiaRate rate_;
   observer::BandwidthLimit bandwidth_;
   double observer_excess_ = 0;
-  Bounds bounds_;
   std::vector<double> seed_;
 };
 

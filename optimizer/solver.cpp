@@ -60,20 +60,27 @@ GainsSolver::GainsSolver(const model::Model& nominal, const config::Scenario& s,
       algorithm_(make_algorithm(algorithm, s)),
       instance_(instance) {}
 
-Solution GainsSolver::solve(const Snapshot& snap, std::uint64_t period,
-                            const std::vector<std::vector<double>>& migrants,
-                            std::uint64_t max_evals, bool trace) {
-  evaluator_.prepare(snap);
+SolveOptions GainsSolver::options(std::uint64_t period, const std::vector<double>* warm,
+                                  const std::vector<std::vector<double>>& migrants,
+                                  std::uint64_t max_evals, bool trace) const {
   SolveOptions o;
   o.max_evals = max_evals ? max_evals : static_cast<std::uint64_t>(scenario_.optimizer.max_evals);
   o.seed = solve_seed(scenario_.seed, instance_, period);
   o.trace = trace;
-  if (!last_.empty()) o.starts.push_back(last_);
+  if (warm != nullptr && !warm->empty()) o.starts.push_back(*warm);
   for (const auto& m : migrants) {
     if (m.size() == static_cast<std::size_t>(evaluator_.dim())) o.starts.push_back(m);
   }
   if (scenario_.optimizer.seed_start) o.starts.push_back(evaluator_.seed());
   o.feasible_below = evaluator_.infeasible_offset();
+  return o;
+}
+
+Solution GainsSolver::solve(const Snapshot& snap, std::uint64_t period,
+                            const std::vector<std::vector<double>>& migrants,
+                            std::uint64_t max_evals, bool trace) {
+  evaluator_.prepare(snap);
+  const SolveOptions o = options(period, &last_, migrants, max_evals, trace);
   const CostFunction cost = [this](const double* x) { return evaluator_.cost(x); };
   SolveResult r = algorithm_->solve(cost, evaluator_.bounds(), o);
   Solution out;

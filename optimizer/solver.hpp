@@ -45,6 +45,14 @@ class GainsSolver {
                  const std::vector<std::vector<double>>& migrants = {},
                  std::uint64_t max_evals = 0, bool trace = false);
 
+  /// The options solve() runs with on the prepared snapshot: budget (0: the scenario's), the
+  /// period's seed, the starts in solve()'s order (`warm` if given and non-empty, the migrants
+  /// of the right length, the feasible seed unless `optimizer.seed_start` is false) and the
+  /// feasibility threshold. `uvms-optimizer compare` times a solve with exactly these.
+  SolveOptions options(std::uint64_t period, const std::vector<double>* warm,
+                       const std::vector<std::vector<double>>& migrants,
+                       std::uint64_t max_evals, bool trace) const;
+
   Evaluator& evaluator() { return evaluator_; }
   const Algorithm& algorithm() const { return *algorithm_; }
   int instance() const { return instance_; }

@@ -243,7 +243,6 @@ TEST(Structured, EveryCandidateIsLmiFeasibleAndMeetsItsLevel) {
     double ex = 0, k1 = 0, k2 = 0;
     const double g2 = uvms::opt::dof_gamma2_x(p, v, d.x11, d.x12, d.x22, d.w1, d.w2, w, &ex, &k1, &k2);
     ASSERT_EQ(ex, 0.0) << p << " " << v << " " << sf;
-    EXPECT_EQ(uvms::opt::dof_lmi_excess(p, v, d, w), 0.0);
     const double level = sf * uvms::control::gamma_star(p, v, w);
     EXPECT_GE(std::sqrt(g2), level / sf * (1 - 1e-9));
     EXPECT_LT(std::sqrt(g2), level * 1.01);
