@@ -23,6 +23,36 @@ void Validate(SectionChecker& c, const ProcessConfig& s) {
                                  std::to_string(kMaxProcessNameLength),
                                  " characters from a-z, 0-9, _ and -)"));
   }
+  const ResolvedSched r = resolve_sched(s);
+  const bool realtime = r.policy == SchedPolicy::kFifo || r.policy == SchedPolicy::kRr;
+  if (s.priority > 0 && !realtime) {
+    c.fail({"priority"}, detail::cat("applies to sched fifo and rr only; this process runs on '",
+                                     std::string(enum_name(r.policy)), "'"));
+  }
+  if (s.nice != 0 && r.policy != SchedPolicy::kOther && r.policy != SchedPolicy::kBatch) {
+    c.fail({"nice"}, detail::cat("applies to sched other and batch only; this process runs on '",
+                                 std::string(enum_name(r.policy)), "'"));
+  }
+}
+
+ResolvedSched resolve_sched(const ProcessConfig& p) {
+  ResolvedSched r;
+  r.policy = p.sched;
+  r.nice = p.nice;
+  if (r.policy == SchedPolicy::kAuto) {
+    const std::string exe = std::filesystem::path(p.command).filename().string();
+    if (exe == "uvms-plant" || exe == "uvms-controller" || exe == "uvms-observer") {
+      r.policy = SchedPolicy::kFifo;
+    } else if (exe == "uvms-optimizer") {
+      r.policy = SchedPolicy::kIdle;  // the gains are asynchronous: a late solve only delays them
+    } else {
+      r.policy = SchedPolicy::kOther;  // the recorder: on idle it would starve (DESIGN.md 10.3)
+    }
+  }
+  if (r.policy == SchedPolicy::kFifo || r.policy == SchedPolicy::kRr) {
+    r.priority = p.priority > 0 ? p.priority : kDefaultRealtimePriority;
+  }
+  return r;
 }
 
 void Validate(SectionChecker& c, const Scenario& s) {
@@ -86,6 +116,19 @@ void Validate(SectionChecker& c, const Scenario& s) {
            detail::cat("optimizer.instance = ", std::to_string(s.optimizer.instance),
                        " must be below max(1, optimizer.instances) = ",
                        std::to_string(std::max(1, s.optimizer.instances))));
+  }
+  // The realtime loops: the observer's and the controller's ticks and their waits for the
+  // period's state fall within the period.
+  const double period_us = s.plant.dt_s * 1e6;
+  for (const auto& [key, phase] : {std::pair{"observer_phase_us", s.realtime.observer_phase_us},
+                                   std::pair{"controller_phase_us", s.realtime.controller_phase_us}}) {
+    if (phase + s.realtime.input_wait_us >= period_us) {
+      c.fail({"realtime", key},
+             detail::cat("realtime.", key, " + realtime.input_wait_us = ",
+                         format_number(phase + s.realtime.input_wait_us),
+                         " us must be below the period plant.dt_s = ", format_number(period_us),
+                         " us: the answer must leave before the plant's next tick"));
+    }
   }
   std::map<std::string, std::size_t> seen;
   for (std::size_t i = 0; i < s.processes.size(); ++i) {

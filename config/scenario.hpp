@@ -30,6 +30,8 @@ inline constexpr std::size_t kMaxProcessNameLength = 31;
 enum class Clock { kLockstep, kRealtime };
 enum class DdsVendor { kFastdds, kCyclonedds };
 enum class RestartPolicy { kNever, kOnFailure };
+/// A process's CPU scheduling policy (sched(7)); kAuto picks by role (ProcessConfig).
+enum class SchedPolicy { kAuto, kOther, kBatch, kIdle, kFifo, kRr };
 
 template <>
 struct EnumTraits<Clock> {
@@ -43,6 +45,16 @@ template <>
 struct EnumTraits<RestartPolicy> {
   static constexpr std::array<std::string_view, 2> kNames{"never", "on-failure"};
 };
+template <>
+struct EnumTraits<SchedPolicy> {
+  static constexpr std::array<std::string_view, 6> kNames{"auto", "other", "batch",
+                                                          "idle", "fifo",  "rr"};
+};
+
+/// The real-time priority of `sched: fifo | rr` when `priority` is 0 (auto).
+inline constexpr int kDefaultRealtimePriority = 50;
+/// The nice value of `sched: batch` picked by `auto` for optimisers.
+inline constexpr int kDefaultBatchNice = 10;
 
 /// `dds:` DDS vendor, domain and QoS.
 struct DdsConfig {
@@ -79,6 +91,32 @@ void Visit(Archive& a, DdsConfig& s) {
            .help = "wall-clock time to wait for required peers to appear"});
 }
 
+/// `realtime:` the phase-aligned fixed-rate loops of clock: realtime (DESIGN.md section 10.3).
+/// Every loop ticks on one grid of CLOCK_MONOTONIC (origin: uvms-compose's UVMS_EPOCH_NS, else
+/// 0) with period plant.dt_s: the plant at phase 0, the observer and the controller at their
+/// phases, so that command k normally reaches the plant before its tick k + 1.
+struct RealtimeSection {
+  double observer_phase_us = 100;
+  double controller_phase_us = 100;
+  double input_wait_us = 850;
+
+  bool operator==(const RealtimeSection&) const = default;
+};
+
+template <class Archive>
+void Visit(Archive& a, RealtimeSection& s) {
+  a.Field("observer_phase_us", s.observer_phase_us,
+          {.unit = "us", .min = 0, .max = 1e6,
+           .help = "the observer's tick after the plant's, within the period"});
+  a.Field("controller_phase_us", s.controller_phase_us,
+          {.unit = "us", .min = 0, .max = 1e6,
+           .help = "the controller's tick after the plant's, within the period"});
+  a.Field("input_wait_us", s.input_wait_us,
+          {.unit = "us", .min = 0, .max = 1e6,
+           .help = "how long after its tick the observer or the controller waits for the "
+                   "period's state before it counts it late and answers the newest it has"});
+}
+
 /// One entry of `processes:`; the list order is the start order.
 struct ProcessConfig {
   // `{}` on every member keeps designated initializers free of -Wmissing-field-initializers.
@@ -93,6 +131,9 @@ struct ProcessConfig {
   int max_restarts = 3;
   bool ends_run = false;
   double stop_grace_s = 3.0;
+  SchedPolicy sched = SchedPolicy::kAuto;
+  int priority = 0;
+  int nice = 0;
 
   bool operator==(const ProcessConfig&) const = default;
 };
@@ -123,7 +164,26 @@ void Visit(Archive& a, ProcessConfig& s) {
            .max = 60,
            .min_exclusive = true,
            .help = "SIGINT, then SIGKILL after this"});
+  a.Field("sched", s.sched,
+          {.help = "CPU scheduling policy, set before exec so that every DDS thread inherits it: "
+                   "auto = fifo for uvms-plant, uvms-controller and uvms-observer, idle for "
+                   "uvms-optimizer, other for the rest; fifo and rr processes also lock their "
+                   "memory (mlockall)"});
+  a.Field("priority", s.priority,
+          {.min = 0, .max = 99,
+           .help = "real-time priority of fifo and rr (1-99); 0 = 50 (measured: priorities "
+                   "by role, 60 for the plant and 55 for the controller, did no better)"});
+  a.Field("nice", s.nice,
+          {.min = -20, .max = 19, .help = "nice value of other and batch processes"});
 }
+
+/// The policy, priority and nice value a process runs with once `auto` and 0 are resolved.
+struct ResolvedSched {
+  SchedPolicy policy = SchedPolicy::kOther;
+  int priority = 0;  ///< fifo and rr
+  int nice = 0;      ///< other and batch
+};
+ResolvedSched resolve_sched(const ProcessConfig& p);
 
 /// Rejects names that are not [a-z0-9_-]{1,31}.
 void Validate(SectionChecker& c, const ProcessConfig& s);
@@ -150,6 +210,7 @@ struct Scenario {
   ObserverSection observer{};
   OptimizerSection optimizer{};
   RecorderSection recorder{};
+  RealtimeSection realtime{};
   DdsConfig dds{};
   std::vector<ProcessConfig> processes{};
 
@@ -184,6 +245,8 @@ void Visit(Archive& a, Scenario& s) {
   a.Field("observer", s.observer, {.help = "nonlinear disturbance observer"});
   a.Field("optimizer", s.optimizer, {.help = "online gains optimiser (DESIGN.md section 7)"});
   a.Field("recorder", s.recorder, {.help = "recording of the run (uvms-recorder)"});
+  a.Field("realtime", s.realtime,
+          {.help = "phase-aligned fixed-rate loops of clock: realtime (DESIGN.md 10.3)"});
   a.Field("dds", s.dds, {.help = "DDS settings"});
   a.Field("processes", s.processes, {.help = "processes to start, in start order"});
 }

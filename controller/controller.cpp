@@ -55,6 +55,11 @@ Controller::Controller(const model::Model& nominal, const config::Scenario& s, c
   record_gamma(law_.gains().gamma);
 }
 
+void Controller::skip(std::uint64_t k) {
+  reference_.step(static_cast<double>(k) * dt_);
+  ++stats_.skipped_steps;
+}
+
 const LawOutput& Controller::step(std::uint64_t k, const Vec12& q, const Vec12& dq,
                                   const Vec12* estimate, const model::Vec3& ee_position) {
   if (pending_ && k >= pending_step_) {

@@ -18,6 +18,7 @@ namespace uvms::control {
 /// Statistics of a run as the controller sees it.
 struct ControllerStats {
   std::uint64_t steps = 0;
+  std::uint64_t skipped_steps = 0;  ///< realtime: states not answered (skip())
   std::uint64_t gains_updates = 0;   ///< gain sets switched to
   std::uint64_t gains_rejected = 0;  ///< offered sets that failed validation or were stale
   std::uint64_t saturated_steps = 0;
@@ -55,6 +56,11 @@ class Controller {
   /// end-effector position the plant reported with state k (for the error statistics).
   const LawOutput& step(std::uint64_t k, const Vec12& q, const Vec12& dq, const Vec12* estimate,
                         const model::Vec3& ee_position);
+
+  /// Step k is not answered (realtime: the loop took a newer state): the reference still
+  /// passes through it, since it integrates one dt per step (controller/reference.hpp).
+  /// Call it for every skipped k, in order, before the step() that follows them.
+  void skip(std::uint64_t k);
 
   /// Offers a gain set from the optimiser, to be used from step `switch_step` on (lockstep:
   /// its state_seq + gains.delay_steps; realtime: the next step). It is accepted only if the

@@ -9,15 +9,18 @@
 //   dds.liveness_timeout_s (wall clock),
 //   then runs degraded with tau_c = 0 (counted; the run is no longer deterministic) and
 //   takes estimates again as soon as they come back.
-// realtime: a fixed-rate loop (absolute deadlines, next += period) on the newest state and
-//   the newest estimate; deadline misses are counted.
+// realtime: a fixed-rate loop on absolute deadlines at realtime.controller_phase_us after the
+//   plant's tick (node/rate_loop.hpp): the newest state, waited for up to
+//   realtime.input_wait_us, with estimate k-1 (else the newest older one); overruns, late
+//   wake-ups and late inputs are counted.
 // Gains (optimizer.instances > 0 and a law that takes optimised gains; controller/
-//   gains_selection.hpp): lockstep: at step n P + D wait (optimizer.timeout_s, wall clock) for
-//   every instance's message of period n and switch to the selected one; a late optimiser
-//   leaves the current gains in use (degraded: the period counts as a degraded step) and is
-//   polled without waiting until its messages come again. realtime: the selected newest
-//   message from the next step on. With no instances every message received is offered and
-//   switched in at its state_seq + D, nobody waits.
+//   gains_selection.hpp, node/gains_follower.hpp): lockstep: at step n P + D wait for every
+//   instance's message of period n and switch to the selected one, for as long as every
+//   optimiser's DDS liveliness holds (a slow solve is not a dead optimiser), else up to
+//   optimizer.timeout_s; a lost optimiser leaves the current gains in use (degraded: the
+//   period counts as a degraded step) and is polled without waiting until its messages come
+//   again. realtime: the selected newest message from the next step on. With no instances
+//   every message received is offered and switched in at its state_seq + D, nobody waits.
 // Both use control::Controller, as the in-process harness does.
 #include <algorithm>
 #include <array>
@@ -34,14 +37,16 @@
 #include "controller/gains_selection.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
-#include "dds/gains_message.hpp"
-#include "dds/node.hpp"
+#include "node/gains_follower.hpp"
+#include "node/gains_message.hpp"
+#include "node/node.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
 #include "plant/plant.hpp"
 
 using namespace std::chrono_literals;
 namespace ud = uvms::dds;
+namespace un = uvms::node;
 using uvms::dds::seconds;
 using uvms::dds::vec12;
 using uvms::model::Vec12;
@@ -80,7 +85,7 @@ class EstimateRing {
 
 class ControllerNode {
  public:
-  explicit ControllerNode(ud::NodeRuntime& rt)
+  explicit ControllerNode(un::NodeRuntime& rt)
       : rt_(rt),
         s_(rt.scenario()),
         truth_(uvms::model::load_model_params(s_)),
@@ -89,10 +94,8 @@ class ControllerNode {
         uses_estimate_(uvms::control::law_traits(s_.controller.law).uses_estimate),
         // The plant's last state (t = duration) is not answered: the run's steps are 0..N-1.
         last_step_(static_cast<std::uint64_t>(std::llround(s_.duration_s / dt_))),
-        schedule_(uvms::control::gains_schedule(s_)),
         instances_(uvms::control::gains_instances(s_)),
-        book_(instances_),
-        gains_(rt.participant(), ud::topics::kGains, ud::topics::kGains.reader_all_profile),
+        gains_(s_, rt.participant()),
         commands_(rt.participant(), ud::topics::kCommand),
         references_(rt.participant(), ud::topics::kReference) {
     cmd_.vehicle(s_.vehicle);
@@ -184,11 +187,11 @@ class ControllerNode {
   // Without optimiser instances: offers every gains message received to the controller
   // (validation, switch at state_seq + D in lockstep, next step in realtime).
   void take_gains(std::uint64_t k) {
-    gains_.take_all([&](const uvms::Gains& m) {
+    gains_.reader().take_all([&](const uvms::Gains& m) {
       if (m.vehicle() != s_.vehicle || !controller_ || !controller_->law().traits().optimised) {
         return;  // smc, pid and hinf_kleinman run on fixed gains
       }
-      const uvms::control::GainSet g = ud::from_message(m);
+      const uvms::control::GainSet g = un::from_message(m);
       const std::uint64_t at =
           s_.clock == uvms::config::Clock::kLockstep
               ? m.state_seq() + static_cast<std::uint64_t>(s_.gains.delay_steps)
@@ -199,16 +202,15 @@ class ControllerNode {
     });
   }
 
-  void drain_gains() {
-    gains_.take_all([&](const uvms::Gains& m) {
-      if (m.vehicle() != s_.vehicle) return;
-      const uvms::control::GainSet g = ud::from_message(m);
-      if (optimizer_lost_ && g.period >= lost_period_) {
-        optimizer_lost_ = false;  // it is back: wait for it again from the next switch on
-        rt_.health().set_state(uvms::NODE_RUNNING, "optimiser gains back");
-      }
-      book_.add(g);
-    });
+  // Health follows the optimiser: degraded while it is lost, running once it is back.
+  void note_optimizer_state(std::uint64_t period) {
+    if (gains_.lost() == optimizer_lost_) return;
+    optimizer_lost_ = gains_.lost();
+    rt_.health().set_state(
+        optimizer_lost_ ? uvms::NODE_DEGRADED : uvms::NODE_RUNNING,
+        optimizer_lost_ ? "no optimiser gains for period " + std::to_string(period) +
+                              ": keeping the gains in use"
+                        : std::string("optimiser gains back"));
   }
 
   void offer(const uvms::control::GainSet& g, std::uint64_t at) {
@@ -217,52 +219,33 @@ class ControllerNode {
     }
   }
 
-  // How long step k may wait for the optimiser's gains: once lost, not at all.
-  Clock::time_point gains_deadline() const {
-    return Clock::now() +
-           (optimizer_lost_
-                ? Clock::duration::zero()
-                : std::chrono::duration_cast<Clock::duration>(seconds(s_.optimizer.timeout_s)));
-  }
-
-  // With optimiser instances: the gains that switch in at step k (DESIGN.md section 3),
-  // waiting for them until deadline in lockstep.
-  void select_gains(std::uint64_t k, Clock::time_point deadline) {
+  // With optimiser instances: the gains that switch in at step k (DESIGN.md section 3); in
+  // lockstep the wait for them began at `since` (node/gains_follower.hpp).
+  void select_gains(std::uint64_t k, Clock::time_point since) {
     if (s_.clock == uvms::config::Clock::kRealtime) {
-      drain_gains();
-      if (const auto g = book_.take_newest()) offer(*g, k + 1);
+      if (const auto g = gains_.take_newest()) offer(*g, k + 1);
+      note_optimizer_state(0);
       return;
     }
-    const auto n = schedule_.period_switching_at(k);
+    const auto n = gains_.switching_at(k);
     if (!n) return;
-    for (;;) {
-      drain_gains();
-      if (book_.complete(*n)) break;
-      const auto now = Clock::now();
-      if (now >= deadline || rt_.stop_requested()) break;
-      gains_.wait(std::min<Clock::duration>(deadline - now, 100ms));
-    }
-    if (!book_.complete(*n)) {
+    gains_.drain();
+    const auto late_before = gains_.late_periods();
+    const auto g = gains_.finish(*n, since, Clock::now());
+    if (gains_.late_periods() != late_before) {
       ++degraded_steps_;
-      ++gains_late_;
       rt_.health().stale_inputs = degraded_steps_;
-      if (!optimizer_lost_) {
-        optimizer_lost_ = true;
-        lost_period_ = *n;
-        rt_.health().set_state(
-            uvms::NODE_DEGRADED,
-            "no optimiser gains for period " + std::to_string(*n) + ": keeping the gains in use");
-      }
     }
-    if (const auto g = book_.select_period(*n)) offer(*g, k);
-    book_.forget_before(*n + 1);
+    note_optimizer_state(*n);
+    if (g) offer(*g, k);
   }
 
   void answer(const uvms::State& st, const Vec12* estimate,
-              Clock::time_point gains_by = Clock::time_point::min()) {
+              Clock::time_point gains_since = Clock::now()) {
     if (!controller_) controller_.emplace(nominal_, s_, vec12(st.q()), dt_);
+    gains_.on_step(st.seq());
     if (instances_ > 0) {
-      select_gains(st.seq(), gains_by);
+      select_gains(st.seq(), gains_since);
     } else {
       take_gains(st.seq());
     }
@@ -299,7 +282,7 @@ class ControllerNode {
   // Lockstep, fast path: state k is answered on the DDS receive thread as it arrives when
   // its inputs are already here (estimate k-1, the gains switching at k), which saves the
   // controller a thread hand-off per step (bench/README.md). Otherwise it is queued and the
-  // main thread waits for them (until estimate_deadline, then gains_deadline), never holding
+  // main thread waits for them (until estimate_deadline, then while the optimisers are alive), never holding
   // mu_ while it waits, so the receive thread keeps taking the estimates and gains. Lock order: a
   // reader's Fast DDS lock (the callback runs under it), then mu_, then the writers'; the main
   // thread takes mu_ and the writers only, never the state reader. Both paths answer in state
@@ -323,10 +306,10 @@ class ControllerNode {
       drain_estimates();
       if (ring_.find(k - 1) == nullptr) return false;
     }
-    if (instances_ > 0 && !optimizer_lost_) {
-      if (const auto n = schedule_.period_switching_at(k)) {
-        drain_gains();
-        if (!book_.complete(*n)) return false;
+    if (instances_ > 0 && !gains_.lost()) {
+      if (const auto n = gains_.switching_at(k)) {
+        gains_.drain();
+        if (!gains_.complete(*n)) return false;
       }
     }
     return true;
@@ -362,14 +345,15 @@ class ControllerNode {
       const Vec12* e = estimate_for(k, Clock::now());
       // e points into ring_, which the receive thread refills meanwhile: copy it.
       const std::optional<Vec12> estimate = e ? std::optional<Vec12>(*e) : std::nullopt;
-      const auto n = schedule_.period_switching_at(k);
-      if (instances_ > 0 && !optimizer_lost_ && n) {
-        wait_unlocked(lk, gains_deadline(), gains_, [&] {
-          drain_gains();
-          return book_.complete(*n);
+      const auto n = gains_.switching_at(k);
+      const auto since = Clock::now();
+      if (n && !gains_.lost()) {
+        wait_unlocked(lk, Clock::time_point::max(), gains_.reader(), [&] {
+          gains_.drain();
+          return !gains_.keep_waiting(*n, since, Clock::now());
         });
       }
-      answer(st, estimate ? &*estimate : nullptr, Clock::now());
+      answer(st, estimate ? &*estimate : nullptr, since);
       queue_.pop_front();
       // States queued meanwhile: answer those whose inputs are here at once.
       while (!queue_.empty() && inputs_ready(queue_.front().seq())) {
@@ -381,58 +365,87 @@ class ControllerNode {
     closed_ = true;
   }
 
-  void realtime() {
-    const auto period = std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double>(1.0 / s_.controller.rate_hz));
-    uvms::State st, newest;
-    bool have_new = false;
-    std::uint64_t answered = 0;
-    bool answered_any = false;
-    auto next = Clock::now();
-    while (!rt_.stop_requested()) {
-      while (states_->take_next(st)) {
-        if (st.vehicle() != s_.vehicle || st.seq() >= last_step_) continue;
-        newest = st;
-        have_new = true;
+  // The estimate for state k in realtime: estimate k-1, as in lockstep; if it has not come,
+  // the newest older one (counted), and none once it is older than dds.liveness_timeout_s.
+  const Vec12* realtime_estimate(std::uint64_t k) {
+    if (!uses_estimate_ || k == 0) return nullptr;
+    drain_estimates();
+    const Vec12* e = ring_.find(k - 1);
+    if (e == nullptr) {
+      ++estimates_late_;
+      const auto max_age =
+          static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_));
+      for (std::uint64_t back = 2; back <= std::min<std::uint64_t>(k, 63) && e == nullptr; ++back) {
+        if (back <= max_age) e = ring_.find(k - back);
       }
-      if (have_new && (!answered_any || newest.seq() > answered)) {
-        drain_estimates();
-        const Vec12* e = uses_estimate_ ? ring_.newest() : nullptr;
-        // An estimate older than the liveness timeout is a dead observer's: tau_c = 0.
-        const auto max_age =
-            static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_));
-        if (e != nullptr && ring_.newest_seq() + max_age < newest.seq()) e = nullptr;
-        if (uses_estimate_ && newest.seq() > 0) {
-          if (e == nullptr) {
-            ++degraded_steps_;
-            rt_.health().stale_inputs = degraded_steps_;
-            if (!estimate_lost_) {
-              estimate_lost_ = true;
-              rt_.health().set_state(uvms::NODE_DEGRADED,
-                                     "no uvms/estimate: running with tau_c = 0");
-            }
-          } else if (estimate_lost_) {
-            estimate_lost_ = false;
-            rt_.health().set_state(uvms::NODE_RUNNING, "estimates back");
-          }
-        }
-        answer(newest, e);
-        answered = newest.seq();
-        answered_any = true;
-        have_new = false;
-      }
-      // Answer a state as soon as it arrives; the period is the deadline, not a sleep.
-      const auto now = Clock::now();
-      if (now >= next) {
-        next += period;
-        if (now > next + period) {  // a whole period late: count it and do not try to catch up
-          ++deadline_misses_;
-          rt_.health().deadline_misses = deadline_misses_;
-          next = now + period;
-        }
-      }
-      states_->wait(std::max<Clock::duration>(next - Clock::now(), Clock::duration::zero()));
     }
+    if (e == nullptr) {
+      ++degraded_steps_;
+      rt_.health().stale_inputs = degraded_steps_;
+      if (!estimate_lost_) {
+        estimate_lost_ = true;
+        rt_.health().set_state(uvms::NODE_DEGRADED, "no uvms/estimate: running with tau_c = 0");
+      }
+    } else if (estimate_lost_) {
+      estimate_lost_ = false;
+      rt_.health().set_state(uvms::NODE_RUNNING, "estimates back");
+    }
+    return e;
+  }
+
+  // Takes the states received; true if one newer than the last answered is among them.
+  bool take_new_state(uvms::State& newest) {
+    bool any = false;
+    while (states_->take_next(scratch_)) {
+      if (scratch_.vehicle() != s_.vehicle || scratch_.seq() >= last_step_) continue;
+      if (answered_any_ && scratch_.seq() <= answered_) continue;
+      newest = scratch_;
+      any = true;
+    }
+    return any;
+  }
+
+  // Realtime: a fixed-rate loop at realtime.controller_phase_us of the run's grid
+  // (node/rate_loop.hpp). Each tick answers the newest state, waiting for it up to
+  // realtime.input_wait_us after the tick; a tick without a new state by then is a late
+  // input (counted between the first and the last state answered): that state is answered
+  // at the next tick, and its command is late at the plant.
+  void realtime() {
+    un::RateLoop loop(un::loop_options(s_, s_.realtime.controller_phase_us));
+    const auto wait = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double, std::micro>(s_.realtime.input_wait_us));
+    uvms::State newest;
+    std::uint64_t answers = 0, idle_since_answer = 0;
+    loop.start(Clock::now());
+    while (!rt_.stop_requested()) {
+      loop.sleep_to_tick();
+      const auto deadline = loop.tick() + wait;
+      bool fresh = take_new_state(newest);
+      while (!fresh && !rt_.stop_requested()) {
+        const auto now = Clock::now();
+        if (now >= deadline) break;
+        if (states_->wait(deadline - now) == ud::WaitResult::kShutdown) break;
+        fresh = take_new_state(newest);
+      }
+      if (fresh) {
+        if (answered_any_ && newest.seq() > answered_ + 1 && controller_) {
+          // The states the loop did not answer: the reference passes through them.
+          for (std::uint64_t j = answered_ + 1; j < newest.seq(); ++j) controller_->skip(j);
+          states_skipped_ += newest.seq() - answered_ - 1;
+        }
+        answer(newest, realtime_estimate(newest.seq()));
+        answered_ = newest.seq();
+        answered_any_ = true;
+        ++answers;
+        late_inputs_ += idle_since_answer;  // ticks between two answers that had no state
+        idle_since_answer = 0;
+      } else if (answers > 0) {
+        ++idle_since_answer;  // counted once a later state shows the run went on
+      }
+      loop.end_period(Clock::now());
+      rt_.health().deadline_misses = loop.stats().overruns;
+    }
+    loop_stats_ = loop.stats();
   }
 
   void write_metrics() {
@@ -441,7 +454,19 @@ class ControllerNode {
     auto& sum = rt_.metrics()["summary"];
     sum["law"] = std::string(uvms::config::enum_name(s_.controller.law));
     sum["degraded_steps"] = degraded_steps_;
-    sum["deadline_misses"] = deadline_misses_;
+    sum["deadline_misses"] = loop_stats_.overruns;
+    if (s_.clock == uvms::config::Clock::kRealtime) {
+      sum["controller_deadline_misses"] = loop_stats_.overruns;
+      auto& l = rt_.metrics()["controller"]["loop"];
+      l["ticks"] = loop_stats_.ticks;
+      l["late_wakeups"] = loop_stats_.late_wakeups;
+      l["overruns"] = loop_stats_.overruns;
+      l["skipped_ticks"] = loop_stats_.skipped_ticks;
+      l["max_wake_us"] = static_cast<double>(loop_stats_.max_wake_ns) * 1e-3;
+      l["late_inputs"] = late_inputs_;
+      l["states_skipped"] = states_skipped_;
+      l["estimates_late"] = estimates_late_;
+    }
     sum["gains_updates"] = controller_ ? controller_->stats().gains_updates : 0;
     if (controller_) {
       const auto& c = controller_->stats();
@@ -464,7 +489,8 @@ class ControllerNode {
       auto& m = rt_.metrics()["controller"];
       m["steps"] = c.steps;
       m["gains_rejected"] = c.gains_rejected;
-      m["gains_late_periods"] = gains_late_;
+      m["gains_late_periods"] = gains_.late_periods();
+      m["gains_slow_periods"] = gains_.slow_periods();
       m["invalid_steps"] = c.invalid_steps;
       m["static_torque_margin_min"] = controller_->generator().stats().min_static_torque_margin;
       m["static_torque_margin_joint"] = controller_->generator().stats().min_margin_joint + 1;
@@ -474,20 +500,17 @@ class ControllerNode {
     }
   }
 
-  ud::NodeRuntime& rt_;
+  un::NodeRuntime& rt_;
   const uvms::config::Scenario& s_;
   uvms::model::ModelParams truth_;
   uvms::model::Model nominal_;
   double dt_;
   bool uses_estimate_;
   std::uint64_t last_step_;
-  uvms::control::GainsSchedule schedule_;
   int instances_;
-  uvms::control::GainsBook book_;
-  bool optimizer_lost_ = false;
-  std::uint64_t lost_period_ = 0, gains_late_ = 0;
+  uvms::node::GainsFollower gains_;
+  bool optimizer_lost_ = false;  // as last shown in health
   std::optional<ud::Reader<uvms::Estimate>> estimates_;
-  ud::Reader<uvms::Gains> gains_;
   ud::Writer<uvms::Command> commands_;
   ud::Writer<uvms::Reference> references_;
   std::optional<uvms::control::Controller> controller_;
@@ -495,7 +518,13 @@ class ControllerNode {
   uvms::Command cmd_;
   uvms::Reference ref_;
   bool estimate_lost_ = false;
-  std::uint64_t degraded_steps_ = 0, deadline_misses_ = 0;
+  std::uint64_t degraded_steps_ = 0;
+  // Realtime: the loop's figures.
+  un::RateLoopStats loop_stats_{};
+  uvms::State scratch_;
+  std::uint64_t answered_ = 0;
+  bool answered_any_ = false;
+  std::uint64_t late_inputs_ = 0, states_skipped_ = 0, estimates_late_ = 0;
   // Lockstep: the receive thread's answers and the main thread's queue (on_state).
   std::mutex mu_;
   std::condition_variable queue_cv_;
@@ -508,9 +537,9 @@ class ControllerNode {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return ud::run_node(argc, argv,
+  return un::run_node(argc, argv,
                       {.name = "controller",
                        .about = "uvms-controller: control laws (uvms/state + uvms/estimate -> "
                                 "uvms/command, uvms/reference)"},
-                      [](ud::NodeRuntime& rt) { return ControllerNode(rt).run(); });
+                      [](un::NodeRuntime& rt) { return ControllerNode(rt).run(); });
 }

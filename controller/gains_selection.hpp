@@ -25,9 +25,13 @@ struct GainsSchedule {
 
   bool is_solve_step(std::uint64_t k) const { return k % period_steps == 0 && k + delay_steps < last_step; }
   std::uint64_t period_of_solve_step(std::uint64_t k) const { return k / period_steps; }
-  /// The period whose gains switch in at step k, if any.
+  /// The period whose gains switch in at step k, if any. None at the plant's last state
+  /// (k = last_step, which the observer sees and the controller does not answer): its period
+  /// is never solved.
   std::optional<std::uint64_t> period_switching_at(std::uint64_t k) const {
-    if (k < delay_steps || (k - delay_steps) % period_steps != 0) return std::nullopt;
+    if (k >= last_step || k < delay_steps || (k - delay_steps) % period_steps != 0) {
+      return std::nullopt;
+    }
     return (k - delay_steps) / period_steps;
   }
 };

@@ -10,9 +10,3 @@ add_executable(uvms-topic tools/uvms_topic.cpp)
 target_link_libraries(uvms-topic PRIVATE uvms_dds CLI11::CLI11)
 uvms_target_defaults(uvms-topic)
 install(TARGETS uvms-topic RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-
-# uvms_node: the common shell of every node process (scenario, participant, health, signals,
-# metrics).
-add_library(uvms_node STATIC node.cpp health.cpp)
-target_link_libraries(uvms_node PUBLIC uvms_dds uvms_config CLI11::CLI11 nlohmann_json::nlohmann_json)
-uvms_target_defaults(uvms_node)

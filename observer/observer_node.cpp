@@ -7,9 +7,12 @@
 // later state with the torque applied over the step that ended there, exactly as the
 // in-process harness does (observer::Estimator), so a lockstep run over DDS and the harness
 // agree bit for bit. No state within dds.liveness_timeout_s: health degraded, keep waiting.
+// Lockstep: event-driven, each state as it comes. Realtime: a fixed-rate loop at
+// realtime.observer_phase_us after the plant's tick (node/rate_loop.hpp).
 // Bandwidths from the optimiser switch in as the controller's gains do (controller/
-// gains_selection.hpp: lockstep at state n P + D, waiting for the period's messages; realtime
-// the newest), bumplessly, before the step to that state. (The NDO step runs in this thread,
+// gains_selection.hpp, node/gains_follower.hpp: lockstep at state n P + D, waiting for the
+// period's messages while the optimisers are alive; realtime the newest), bumplessly, before
+// the step to that state. (The NDO step runs in this thread,
 // not in a DDS callback: waiting for gains inside the receive thread would block the
 // reception of those very gains.)
 #include <chrono>
@@ -20,8 +23,8 @@
 #include "controller/laws.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
-#include "dds/gains_message.hpp"
-#include "dds/node.hpp"
+#include "node/gains_follower.hpp"
+#include "node/node.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
 #include "observer/estimator.hpp"
@@ -29,13 +32,14 @@
 
 using namespace std::chrono_literals;
 namespace ud = uvms::dds;
+namespace un = uvms::node;
 using uvms::dds::seconds;
 using uvms::dds::vec12;
 using uvms::model::Vec12;
 
 namespace {
 
-int run(ud::NodeRuntime& rt) {
+int run(un::NodeRuntime& rt) {
   const auto& s = rt.scenario();
   const uvms::model::ModelParams truth = uvms::model::load_model_params(s);
   const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
@@ -64,116 +68,126 @@ int run(ud::NodeRuntime& rt) {
   }
   ud::Reader<uvms::State> states(rt.participant(), ud::topics::kState,
                                  ud::topics::kState.reader_all_profile);
-  ud::Reader<uvms::Gains> gains(rt.participant(), ud::topics::kGains,
-                                ud::topics::kGains.reader_all_profile);
-  const uvms::control::GainsSchedule schedule = uvms::control::gains_schedule(s);
-  const int instances = uvms::control::gains_instances(s);
-  uvms::control::GainsBook book(instances);
-  bool optimizer_lost = false;
-  std::uint64_t lost_period = 0, switches = 0, late_periods = 0, bad_bandwidths = 0;
-  const auto drain_gains = [&] {
-    gains.take_all([&](const uvms::Gains& m) {
-      if (m.vehicle() != s.vehicle) return;
-      const auto g = ud::from_message(m);
-      if (optimizer_lost && g.period >= lost_period) optimizer_lost = false;
-      book.add(g);
-    });
-  };
+  uvms::node::GainsFollower gains(s, rt.participant());
+  std::uint64_t switches = 0, bad_bandwidths = 0;
   // The bandwidths that switch in before the step to state k (nullopt: none).
   const auto select_gains = [&](std::uint64_t k) -> std::optional<uvms::control::GainSet> {
-    if (instances == 0) return std::nullopt;
-    if (s.clock == uvms::config::Clock::kRealtime) {
-      drain_gains();
-      return book.take_newest();
-    }
-    const auto n = schedule.period_switching_at(k);
+    if (gains.instances() == 0) return std::nullopt;
+    if (s.clock == uvms::config::Clock::kRealtime) return gains.take_newest();
+    const auto n = gains.switching_at(k);
     if (!n) return std::nullopt;
-    const auto deadline =
-        std::chrono::steady_clock::now() +
-        (optimizer_lost ? std::chrono::nanoseconds(0) : seconds(s.optimizer.timeout_s));
-    for (;;) {
-      drain_gains();
-      if (book.complete(*n)) break;
-      const auto now = std::chrono::steady_clock::now();
-      if (now >= deadline || rt.stop_requested()) break;
-      gains.wait(std::min<std::chrono::nanoseconds>(deadline - now, 100ms));
-    }
-    if (!book.complete(*n)) {
-      ++late_periods;
-      if (!optimizer_lost) {
-        optimizer_lost = true;
-        lost_period = *n;
-      }
-    }
-    auto g = book.select_period(*n);
-    book.forget_before(*n + 1);
-    return g;
+    return gains.wait_and_select(*n, [&] { return rt.stop_requested(); });
   };
   rt.health().set_state(uvms::NODE_RUNNING, "waiting for uvms/state");
 
   std::optional<uvms::observer::Estimator> est;
-  uvms::State st;
+  uvms::State taken;
   uvms::Estimate out;
   out.vehicle(s.vehicle);
   std::uint64_t steps = 0, rejected = 0, gaps = 0, last_seq = 0, condition_failures = 0;
   double min_margin22 = 1e300, max_discrete = 0;
   constexpr std::uint64_t kCheckEvery = 100;  // the conditions at 10 Hz of simulated time
   bool degraded = false;
-  while (!rt.stop_requested()) {
-    const auto w = states.wait(seconds(s.dds.liveness_timeout_s));
-    if (w == ud::WaitResult::kShutdown) break;
-    if (w == ud::WaitResult::kTimeout) {
-      if (!degraded && est) {
+  // State k -> estimate k, in order.
+  const auto process = [&](const uvms::State& st) {
+    const Vec12 q = vec12(st.q()), dq = vec12(st.dq());
+    gains.on_step(st.seq());
+    if (!est) {
+      est.emplace(nominal, s, q, dq, dt, uvms::plant::noise_levels(s).sigma_dq);
+      // Estimate 0 must reach the controller, the plant and the recorder: wait until our
+      // writer sees the plant's reader and the recorder's (the controller waits for us).
+      estimates.wait_for_readers(1 + uvms::config::recorders_in_graph(s),
+                                 seconds(s.dds.discovery_timeout_s));
+    } else {
+      if (const auto g = select_gains(st.seq())) {
+        // The controller's validation, so both switch to the same set or neither does.
+        if (!uvms::control::check_gains(*g, s.gains) &&
+            est->set_bandwidth(g->lambda) == uvms::observer::NdoStatus::kOk) {
+          ++switches;
+        } else {
+          ++bad_bandwidths;
+        }
+      }
+      if (st.seq() != last_seq + 1) gaps += st.seq() - last_seq - 1;
+      // The command (its own knowledge), not the actuators' output.
+      if (est->step(q, dq, vec12(st.tau_commanded())) != uvms::observer::NdoStatus::kOk) {
+        ++rejected;
+        rt.health().rejected_samples = rejected;
+      }
+    }
+    last_seq = st.seq();
+    if (st.seq() % kCheckEvery == 0) {
+      const auto c = est->check(q, dq);
+      min_margin22 = std::min(min_margin22, c.margin22);
+      max_discrete = std::max(max_discrete, c.discrete);
+      condition_failures += c.ok() ? 0 : 1;
+    }
+    if (degraded) {
+      degraded = false;
+      rt.health().set_state(uvms::NODE_RUNNING);
+    }
+    out.seq(st.seq());
+    out.state_seq(st.seq());
+    out.t_ns(st.t_ns());
+    for (int i = 0; i < 12; ++i) out.tau_c()[static_cast<std::size_t>(i)] = est->estimate()(i);
+    estimates.write(out);
+    ++steps;
+    rt.health().set_progress(st.t_ns(), st.seq());
+  };
+  // Takes every state received, in order; the number of this vehicle's.
+  const auto take_states = [&] {
+    std::size_t n = 0;
+    while (states.take_next(taken)) {
+      if (taken.vehicle() != s.vehicle) continue;
+      process(taken);
+      ++n;
+    }
+    return n;
+  };
+  uvms::node::RateLoopStats loop_stats{};
+  if (s.clock == uvms::config::Clock::kLockstep) {
+    while (!rt.stop_requested()) {
+      const auto w = states.wait(seconds(s.dds.liveness_timeout_s));
+      if (w == ud::WaitResult::kShutdown) break;
+      if (w == ud::WaitResult::kTimeout) {
+        if (!degraded && est) {
+          degraded = true;
+          rt.health().set_state(uvms::NODE_DEGRADED, "no uvms/state within the liveness timeout");
+        }
+        continue;
+      }
+      take_states();
+    }
+  } else {
+    // Realtime: a fixed-rate loop at realtime.observer_phase_us of the run's grid
+    // (node/rate_loop.hpp); each tick steps through the states received, waiting for the
+    // period's up to realtime.input_wait_us after the tick.
+    uvms::node::RateLoop loop(uvms::node::loop_options(s, s.realtime.observer_phase_us));
+    const auto wait = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double, std::micro>(s.realtime.input_wait_us));
+    auto last_state = std::chrono::steady_clock::now();
+    loop.start(std::chrono::steady_clock::now());
+    while (!rt.stop_requested()) {
+      loop.sleep_to_tick();
+      const auto deadline = loop.tick() + wait;
+      std::size_t n = take_states();
+      while (n == 0 && !rt.stop_requested()) {
+        const auto now = std::chrono::steady_clock::now();
+        if (now >= deadline) break;
+        if (states.wait(deadline - now) == ud::WaitResult::kShutdown) break;
+        n = take_states();
+      }
+      const auto now = std::chrono::steady_clock::now();
+      if (n > 0) {
+        last_state = now;
+      } else if (!degraded && est && now - last_state > seconds(s.dds.liveness_timeout_s)) {
         degraded = true;
         rt.health().set_state(uvms::NODE_DEGRADED, "no uvms/state within the liveness timeout");
       }
-      continue;
+      loop.end_period(std::chrono::steady_clock::now());
+      rt.health().deadline_misses = loop.stats().overruns;
     }
-    while (states.take_next(st)) {
-      if (st.vehicle() != s.vehicle) continue;
-      const Vec12 q = vec12(st.q()), dq = vec12(st.dq());
-      if (!est) {
-        est.emplace(nominal, s, q, dq, dt, uvms::plant::noise_levels(s).sigma_dq);
-        // Estimate 0 must reach the controller, the plant and the recorder: wait until our
-        // writer sees the plant's reader and the recorder's (the controller waits for us).
-        estimates.wait_for_readers(1 + uvms::config::recorders_in_graph(s),
-                                   seconds(s.dds.discovery_timeout_s));
-      } else {
-        if (const auto g = select_gains(st.seq())) {
-          // The controller's validation, so both switch to the same set or neither does.
-          if (!uvms::control::check_gains(*g, s.gains) &&
-              est->set_bandwidth(g->lambda) == uvms::observer::NdoStatus::kOk) {
-            ++switches;
-          } else {
-            ++bad_bandwidths;
-          }
-        }
-        if (st.seq() != last_seq + 1) gaps += st.seq() - last_seq - 1;
-        // The command (its own knowledge), not the actuators' output.
-        if (est->step(q, dq, vec12(st.tau_commanded())) != uvms::observer::NdoStatus::kOk) {
-          ++rejected;
-          rt.health().rejected_samples = rejected;
-        }
-      }
-      last_seq = st.seq();
-      if (st.seq() % kCheckEvery == 0) {
-        const auto c = est->check(q, dq);
-        min_margin22 = std::min(min_margin22, c.margin22);
-        max_discrete = std::max(max_discrete, c.discrete);
-        condition_failures += c.ok() ? 0 : 1;
-      }
-      if (degraded) {
-        degraded = false;
-        rt.health().set_state(uvms::NODE_RUNNING);
-      }
-      out.seq(st.seq());
-      out.state_seq(st.seq());
-      out.t_ns(st.t_ns());
-      for (int i = 0; i < 12; ++i) out.tau_c()[static_cast<std::size_t>(i)] = est->estimate()(i);
-      estimates.write(out);
-      ++steps;
-      rt.health().set_progress(st.t_ns(), st.seq());
-    }
+    loop_stats = loop.stats();
   }
   auto& m = rt.metrics();
   m["published"] = {{"uvms/estimate", estimates.written()}};
@@ -184,8 +198,16 @@ int run(ud::NodeRuntime& rt) {
   m["observer"]["discrete_dt_lambda_max"] = max_discrete;
   m["observer"]["condition_failures"] = condition_failures;
   m["observer"]["bandwidth_switches"] = switches;
-  m["observer"]["gains_late_periods"] = late_periods;
+  m["observer"]["gains_late_periods"] = gains.late_periods();
+  m["observer"]["gains_slow_periods"] = gains.slow_periods();
   m["observer"]["gains_rejected"] = bad_bandwidths;
+  if (s.clock == uvms::config::Clock::kRealtime) {
+    m["observer"]["loop"] = {{"ticks", loop_stats.ticks},
+                             {"late_wakeups", loop_stats.late_wakeups},
+                             {"overruns", loop_stats.overruns},
+                             {"skipped_ticks", loop_stats.skipped_ticks},
+                             {"max_wake_us", static_cast<double>(loop_stats.max_wake_ns) * 1e-3}};
+  }
   if (est) {
     const auto& l = est->bandwidth_limit();
     m["observer"]["bandwidth"] = std::vector<double>(l.lambda.data(), l.lambda.data() + 12);
@@ -199,7 +221,7 @@ int run(ud::NodeRuntime& rt) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return ud::run_node(argc, argv,
+  return un::run_node(argc, argv,
                       {.name = "observer",
                        .about = "uvms-observer: nonlinear disturbance observer (uvms/state -> "
                                 "uvms/estimate)"},

@@ -29,8 +29,8 @@
 #include "controller/gains_selection.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
-#include "dds/gains_message.hpp"
-#include "dds/node.hpp"
+#include "node/gains_message.hpp"
+#include "node/node.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
 #include "optimizer/compare.hpp"
@@ -38,6 +38,7 @@
 
 using namespace std::chrono_literals;
 namespace ud = uvms::dds;
+namespace un = uvms::node;
 using uvms::dds::seconds;
 using uvms::dds::vec12;
 using uvms::model::Vec12;
@@ -63,7 +64,7 @@ struct Partial {
 
 class OptimizerNode {
  public:
-  explicit OptimizerNode(ud::NodeRuntime& rt)
+  explicit OptimizerNode(un::NodeRuntime& rt)
       : rt_(rt),
         s_(rt.scenario()),
         instance_(s_.optimizer.instance),
@@ -163,7 +164,7 @@ class OptimizerNode {
       p.estimate = true;
     });
     gains_in_->take_all([&](const uvms::Gains& m) {
-      if (m.vehicle() == s_.vehicle) book_.add(ud::from_message(m));
+      if (m.vehicle() == s_.vehicle) book_.add(un::from_message(m));
     });
     // Realtime keeps only the recent past.
     while (partial_.size() > 256) partial_.erase(partial_.begin());
@@ -200,7 +201,7 @@ class OptimizerNode {
     while (others() < instances_ - 1 && Clock::now() < deadline && !rt_.stop_requested()) {
       gains_in_->wait(50ms);
       gains_in_->take_all([&](const uvms::Gains& m) {
-        if (m.vehicle() == s_.vehicle) book_.add(ud::from_message(m));
+        if (m.vehicle() == s_.vehicle) book_.add(un::from_message(m));
       });
     }
     if (others() < instances_ - 1) ++late_migrations_;
@@ -231,7 +232,7 @@ class OptimizerNode {
     const auto t0 = Clock::now();
     const uvms::opt::Solution sol = solver_->solve(snap, n, mig);
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    ud::to_message(sol.gains, msg_);
+    un::to_message(sol.gains, msg_);
     msg_.t_ns(snap.t_ns);
     msg_.solve_time_ms(ms);
     msg_.evaluations(sol.evals);
@@ -276,7 +277,7 @@ class OptimizerNode {
     }
   }
 
-  ud::NodeRuntime& rt_;
+  un::NodeRuntime& rt_;
   const uvms::config::Scenario& s_;
   int instance_;
   int instances_;
@@ -355,11 +356,11 @@ int main(int argc, char** argv) {
   if (argc > 1 && (std::strcmp(argv[1], "compare") == 0 || std::strcmp(argv[1], "solve-bench") == 0)) {
     return run_tool(argc, argv);
   }
-  return ud::run_node(argc, argv,
+  return un::run_node(argc, argv,
                       {.name = "optimizer",
                        .about = "uvms-optimizer: online gains optimiser (uvms/state, "
                                 "uvms/reference, uvms/estimate -> uvms/gains). Tools: "
                                 "`uvms-optimizer compare --help`, `uvms-optimizer solve-bench "
                                 "--help`"},
-                      [](ud::NodeRuntime& rt) { return OptimizerNode(rt).run(); });
+                      [](un::NodeRuntime& rt) { return OptimizerNode(rt).run(); });
 }

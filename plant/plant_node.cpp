@@ -9,12 +9,15 @@
 //   dds.liveness_timeout_s (wall clock; state 0 also gets dds.discovery_timeout_s): degraded, the
 //   safe command for that step, and from then on a wait of one period per step until commands
 //   resume. Acknowledgements every 500 steps.
-// realtime: state k is published at t_k; commands are taken as they arrive until the absolute
-//   deadline t_k+1 (next += dt); step k then integrates with the newest one (normally the
-//   answer to state k, so an on-time loop reproduces lockstep); none yet, or older than
-//   plant.command_timeout_periods periods: the safe command (flags safe | stale). A deadline
-//   miss is state k+1 published more than one period after t_k+1.
+// realtime: a fixed-rate loop at phase 0 of the run's grid (node/rate_loop.hpp). State k is
+//   published at tick k; at tick k + 1 the loop takes the commands received meanwhile and
+//   steps with the newest one (normally the answer to state k, so an on-time loop reproduces
+//   lockstep); none yet, or older than plant.command_timeout_periods periods: the safe command
+//   (flags safe | stale). Late command: command k not received by tick k + 1 (its DDS
+//   reception time). Deadline miss: state k + 1 published more than a period after its tick.
+//   Late wake-ups (more than a period after a tick) are counted apart, as cyclictest would.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -29,13 +32,15 @@
 #include "controller/gains_selection.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
-#include "dds/node.hpp"
+#include "node/node.hpp"
+#include "node/peer_liveness.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
 #include "plant/plant.hpp"
 #include "plant/run_stats.hpp"
 
 namespace ud = uvms::dds;
+namespace un = uvms::node;
 using uvms::dds::seconds;
 namespace um = uvms::model;
 namespace up = uvms::plant;
@@ -117,7 +122,7 @@ Setup make_setup(const uc::Scenario& s) {
 
 class PlantNode {
  public:
-  PlantNode(ud::NodeRuntime& rt, up::Plant& plant)
+  PlantNode(un::NodeRuntime& rt, up::Plant& plant)
       : rt_(rt),
         s_(rt.scenario()),
         plant_(plant),
@@ -130,7 +135,8 @@ class PlantNode {
         duration_ns_(std::llround(s_.duration_s * 1e9)),
         liveness_(seconds(s_.dds.liveness_timeout_s)),
         period_(std::chrono::nanoseconds(plant.options().dt_ns)),
-        lockstep_(s_.clock == uc::Clock::kLockstep) {
+        lockstep_(s_.clock == uc::Clock::kLockstep),
+        controllers_(rt.participant(), s_, un::nodes_running(s_, "uvms-controller")) {
     if (lockstep_) {
       command_r_.emplace(rt.participant(), ud::topics::kCommand,
                          std::function<void(const uvms::Command&)>(
@@ -201,7 +207,14 @@ class PlantNode {
     fill_state(s, vehicle_, flags, state_msg_);
     const auto slot = static_cast<std::size_t>(s.k % kPublishRing);
     publish_seq_[slot] = s.k;
-    publish_wall_[slot] = Clock::now();
+    publish_wall_[slot] = wall_ns(Clock::now());
+  }
+
+  // The controller is alive (its health heartbeats, node/peer_liveness.hpp), the same
+  // process as when the last state was published. Main thread, under mu_.
+  bool controller_alive_since_publish() {
+    controllers_.poll(Clock::now());
+    return controllers_.all_alive() && controllers_.changes() == changes_at_publish_;
   }
 
   // Writes state_msg_ (state k). Lockstep may run far ahead of real time: never more than the
@@ -209,6 +222,7 @@ class PlantNode {
   // it waits for the readers' acknowledgements. (Realtime never blocks here.)
   void send_state() {
     const std::uint64_t k = state_msg_.seq();
+    changes_at_publish_ = controllers_.changes();
     state_w_.write(state_msg_);
     rt_.health().set_progress(state_msg_.t_ns(), k);
     if (needs_ack_wait(k)) {
@@ -250,13 +264,13 @@ class PlantNode {
     poll_estimates();
   }
 
-  // Latency of the command answering state seq, once per seq.
-  void record_latency(std::uint64_t seq, Clock::time_point now) {
+  // Latency of the command answering state seq, once per seq: from the publication of the
+  // state to the reception of the command (wall-clock ns, as DDS stamps receptions).
+  void record_latency(std::uint64_t seq, std::int64_t received_wall_ns) {
     const auto slot = static_cast<std::size_t>(seq % kPublishRing);
     if (publish_seq_[slot] != seq) return;
     publish_seq_[slot] = ~0ULL;
-    latency_.record(
-        std::chrono::duration_cast<std::chrono::nanoseconds>(now - publish_wall_[slot]).count());
+    latency_.record(received_wall_ns - publish_wall_[slot]);
   }
 
   void set_degraded(bool degraded, const char* text) {
@@ -289,7 +303,7 @@ class PlantNode {
     }
     ++commands_received_;
     const std::uint64_t seq = c.state_seq();
-    record_latency(seq, Clock::now());
+    record_latency(seq, wall_ns(Clock::now()));
     poll_estimates();
     if (seq < expect_) {
       ++stale_commands_;
@@ -348,10 +362,21 @@ class PlantNode {
             std::min(last_publish_ + timeout, Clock::now() + std::chrono::milliseconds(50));
         const bool woke =
             cv_.wait_until(lk, slice, [&] { return have_stash_ || rt_.stop_requested(); });
-        if (woke || Clock::now() >= last_publish_ + timeout) break;
+        if (woke) break;
+        if (Clock::now() >= last_publish_ + timeout) {
+          // Past the timeout, a controller that has been alive since state k was published
+          // is slow, not gone (it may be waiting for a slow optimiser): wait on. One that
+          // died meanwhile, even if restarted since, never saw state k: degrade.
+          if (degraded_ || !controller_alive_since_publish()) break;
+          if (!slow_) {
+            slow_ = true;
+            ++slow_commands_;
+          }
+        }
         poll_estimates();
       }
       main_turn_ = true;
+      slow_ = false;
       poll_estimates();
       if (rt_.stop_requested()) break;
       if (have_stash_) {
@@ -378,46 +403,50 @@ class PlantNode {
   // --- realtime ---------------------------------------------------------------------------
 
   void run_realtime() {
+    // The grid's phase 0 (node/rate_loop.hpp): state k at tick k, the step of period k at
+    // tick k + 1 with the newest command, then state k + 1.
+    un::RateLoop loop(un::loop_options(s_, 0));
     const auto timeout_periods = static_cast<std::uint64_t>(s_.plant.command_timeout_periods);
     std::uint32_t flags = 0;
     bool have_command = false;
     std::uint64_t newest_seq = 0;
     Clock::time_point last_receipt = Clock::now();
-    auto next = Clock::now();
     rt_.health().set_state(uvms::NODE_RUNNING, "realtime");
+    loop.start(Clock::now());
+    loop.sleep_to_tick();
     publish_state(flags);
+    loop.end_period(Clock::now());
     while (!rt_.stop_requested() && plant_.t_ns() < duration_ns_) {
-      next += period_;
-      // Take commands as they arrive until this step's deadline (for the latency figures).
-      bool fresh = false;
-      for (;;) {
-        while (command_r_->take_next(command_)) {
-          if (command_.vehicle() != vehicle_) {
-            ++other_vehicle_;
-            continue;
-          }
-          ++commands_received_;
-          const auto now = Clock::now();
-          record_latency(command_.state_seq(), now);
-          last_receipt = now;
-          if (!have_command || command_.state_seq() >= newest_seq) {
-            newest_ = command_;
-            newest_seq = command_.state_seq();
-            have_command = true;
-            fresh = true;
-          } else {
-            ++stale_commands_;
-            ++rt_.health().stale_inputs;
-          }
-        }
-        poll_estimates();
-        const auto now = Clock::now();
-        if (now >= next || rt_.stop_requested()) break;
-        if (command_r_->wait(next - now) == ud::WaitResult::kShutdown) break;
-      }
+      const auto late = loop.sleep_to_tick();
+      wake_.record(late.count());
       if (rt_.stop_requested()) break;
-
       const std::uint64_t k = plant_.k();
+      // Command k is on time if it was received by this tick (its reception time, not the
+      // time this thread looked: a late wake-up is counted above, not here).
+      const std::int64_t tick_wall_ns = wall_ns(loop.tick());
+      bool fresh = false, on_time = false;
+      ud::SampleMeta meta;
+      while (command_r_->take_next(command_, meta)) {
+        if (command_.vehicle() != vehicle_) {
+          ++other_vehicle_;
+          continue;
+        }
+        ++commands_received_;
+        record_latency(command_.state_seq(), meta.reception_ns);
+        last_receipt = Clock::now();
+        if (command_.state_seq() == k && meta.reception_ns <= tick_wall_ns) on_time = true;
+        if (!have_command || command_.state_seq() >= newest_seq) {
+          newest_ = command_;
+          newest_seq = command_.state_seq();
+          have_command = true;
+          fresh = true;
+        } else {
+          ++stale_commands_;
+          ++rt_.health().stale_inputs;
+        }
+      }
+      if (!on_time) ++late_commands_;
+      poll_estimates();
       const bool stale = !have_command || k > newest_seq + timeout_periods;
       if (stale) {
         plant_.apply_safe();
@@ -427,6 +456,7 @@ class PlantNode {
         if (fresh) apply_command(newest_);  // otherwise the plant holds the last one
         flags = 0;
       }
+      if (!on_time) flags |= uvms::kStateCommandLate;
       const bool silent = Clock::now() - last_receipt > liveness_;
       set_degraded(silent, silent ? "realtime: no command within dds.liveness_timeout_s"
                                   : "realtime: commands resumed");
@@ -434,13 +464,15 @@ class PlantNode {
       publish_truth();
       plant_.step();
       publish_state(flags);
-      const auto done = Clock::now();
-      if (done > next + period_) {
-        ++deadline_misses_;
-        ++rt_.health().deadline_misses;
-        if (done > next + 10 * period_) next = done;  // far behind: resynchronise
-      }
+      loop.end_period(Clock::now());
+      rt_.health().deadline_misses = loop.stats().overruns;
     }
+    loop_stats_ = loop.stats();
+  }
+
+  // A steady_clock time point on the wall clock of DDS timestamps (ns since 1970).
+  std::int64_t wall_ns(Clock::time_point t) const {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(t - steady0_).count() + wall0_ns_;
   }
 
   // --- metrics ----------------------------------------------------------------------------
@@ -475,7 +507,23 @@ class PlantNode {
     p["clock"] = lockstep ? "lockstep" : "realtime";
     p["safe_steps"] = c.safe_steps;
     p["stale_steps"] = stale_steps_;
-    p["deadline_misses"] = deadline_misses_;
+    // State k + 1 published more than a period after its tick.
+    p["deadline_misses"] = loop_stats_.overruns;
+    if (!lockstep) {
+      // The realtime loop: command k not received by tick k + 1 is late; waking up more than
+      // a period after a tick is what cyclictest's "over 1 ms" counts at 1 kHz.
+      sm["late_commands"] = late_commands_;
+      sm["late_commands_share"] =
+          c.steps > 0 ? static_cast<double>(late_commands_) / static_cast<double>(c.steps) : 0.0;
+      sm["plant_deadline_misses"] = loop_stats_.overruns;
+      p["loop"] = {{"ticks", loop_stats_.ticks},
+                   {"late_wakeups", loop_stats_.late_wakeups},
+                   {"overruns", loop_stats_.overruns},
+                   {"skipped_ticks", loop_stats_.skipped_ticks},
+                   {"wake_us", {{"p50", wake_.percentile_ns(0.5) * 1e-3},
+                                {"p99", wake_.percentile_ns(0.99) * 1e-3},
+                                {"max", static_cast<double>(wake_.max_ns()) * 1e-3}}}};
+    }
     p["commands_received"] = commands_received_;
     p["stale_commands"] = stale_commands_;
     p["future_commands"] = future_commands_;
@@ -487,13 +535,14 @@ class PlantNode {
     p["channel_violations"] = c.channel_violations;
     p["peers_missing_at_start"] = peers_missing_;
     p["ack_timeouts"] = ack_timeouts_;
+    p["slow_commands"] = slow_commands_;
     p["topics"] = {
         {"uvms/state", {{"published", state_w_.written()}, {"failed", state_w_.failed()}}},
         {"uvms/truth", {{"published", truth_w_.written()}, {"failed", truth_w_.failed()}}}};
     return 0;
   }
 
-  ud::NodeRuntime& rt_;
+  un::NodeRuntime& rt_;
   const uc::Scenario& s_;
   up::Plant& plant_;
   std::uint32_t vehicle_;
@@ -504,7 +553,15 @@ class PlantNode {
   uvms::Truth truth_msg_{};
   uvms::Command command_{};
   uvms::Command newest_{};
-  std::vector<Clock::time_point> publish_wall_;
+  std::vector<std::int64_t> publish_wall_;  // wall-clock ns
+  // The wall clock of DDS timestamps against steady_clock, taken once.
+  Clock::time_point steady0_ = Clock::now();
+  std::int64_t wall0_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count();
+  up::LatencyHistogram wake_;  // realtime: how late the loop woke after each tick
+  un::RateLoopStats loop_stats_{};
+  std::uint64_t late_commands_ = 0;
   std::vector<std::uint64_t> publish_seq_;
   up::LatencyHistogram latency_;
   up::EstimateError errors_;
@@ -516,9 +573,13 @@ class PlantNode {
   bool lockstep_;
   bool degraded_ = false;
   bool peers_missing_ = false;
-  std::uint64_t degraded_steps_ = 0, stale_steps_ = 0, deadline_misses_ = 0;
+  std::uint64_t degraded_steps_ = 0, stale_steps_ = 0;
   std::uint64_t commands_received_ = 0, stale_commands_ = 0, future_commands_ = 0;
   std::uint64_t other_vehicle_ = 0, ack_timeouts_ = 0;
+  std::uint64_t slow_commands_ = 0;  // lockstep: commands that came after the timeout, alive
+  un::PeerLiveness controllers_;  // the uvms-controller processes of the graph
+  std::uint64_t changes_at_publish_ = 0;
+  bool slow_ = false;
   // Lockstep: the receive thread's steps and the main thread's turn (on_command).
   std::mutex mu_;
   std::condition_variable cv_;
@@ -534,11 +595,11 @@ class PlantNode {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return ud::run_node(
+  return un::run_node(
       argc, argv,
       {.name = "plant",
        .about = "uvms-plant: the UVMS physics (RK4, actuator limits, disturbances) over DDS"},
-      [](ud::NodeRuntime& rt) {
+      [](un::NodeRuntime& rt) {
         Setup setup;
         try {
           setup = make_setup(rt.scenario());

@@ -25,11 +25,12 @@
 #include <vector>
 
 #include "dds/endpoint.hpp"
-#include "dds/node.hpp"
+#include "node/node.hpp"
 #include "recorder/bag.hpp"
 
 using namespace std::chrono_literals;
 namespace ud = uvms::dds;
+namespace un = uvms::node;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -113,7 +114,7 @@ std::string read_text(const fs::path& p) {
   return ss.str();
 }
 
-int run(ud::NodeRuntime& rt) {
+int run(un::NodeRuntime& rt) {
   const auto& s = rt.scenario();
   const fs::path file = recording_path(s);
   uvms::bag::BagWriter bag(file);
@@ -204,7 +205,7 @@ int run(ud::NodeRuntime& rt) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return ud::run_node(argc, argv,
+  return un::run_node(argc, argv,
                       {.name = "recorder",
                        .about = "uvms-recorder: records every uvms/* topic into one SQLite file "
                                 "(recorder.file, else $UVMS_RUN_DIR/run.db); read it with uvms-bag"},

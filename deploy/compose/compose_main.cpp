@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <iostream>
@@ -168,7 +169,10 @@ class Run {
     ud::ShutdownSignals signals([&](int) { participant.shutdown(); });
     signals_ = &signals;
     t0_ = std::chrono::steady_clock::now();
+    // The common origin of every realtime loop's grid (CLOCK_MONOTONIC, ns).
+    epoch_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(t0_.time_since_epoch()).count();
     say("run folder " + out_.string() + ", DDS domain " + std::to_string(s_.dds.domain));
+    resolve_scheduling();
 
     std::string outcome = start_all();
     if (outcome.empty()) outcome = watch();
@@ -260,7 +264,30 @@ class Run {
   }
 
   std::vector<std::string> child_env() const {
-    return {"UVMS_DOMAIN=" + std::to_string(s_.dds.domain), "UVMS_RUN_DIR=" + out_.string()};
+    return {"UVMS_DOMAIN=" + std::to_string(s_.dds.domain), "UVMS_RUN_DIR=" + out_.string(),
+            "UVMS_EPOCH_NS=" + std::to_string(epoch_ns_)};
+  }
+
+  // Each child's policy (sched: auto resolved by role). Where SCHED_FIFO is refused, one
+  // warning line, and the real-time processes run on other.
+  void resolve_scheduling() {
+    bool wants_realtime = false;
+    for (auto& c : children_) {
+      c.sched = uc::resolve_sched(c.config);
+      wants_realtime |= c.sched.policy == uc::SchedPolicy::kFifo ||
+                        c.sched.policy == uc::SchedPolicy::kRr;
+    }
+    if (!wants_realtime) return;
+    if (const int err = uvms::compose::probe_realtime(); err != 0) {
+      say(std::string("warning: SCHED_FIFO refused (") + std::strerror(err) +
+          "; it needs root or CAP_SYS_NICE and a real-time budget): the fifo and rr processes "
+          "run on other");
+      for (auto& c : children_) {
+        if (c.sched.policy == uc::SchedPolicy::kFifo || c.sched.policy == uc::SchedPolicy::kRr) {
+          c.sched = {};
+        }
+      }
+    }
   }
 
   void poll_health() {
@@ -486,6 +513,7 @@ class Run {
   std::map<std::string, NodeHealth> nodes_;
   ud::Reader<uvms::Health>* health_ = nullptr;
   ud::ShutdownSignals* signals_ = nullptr;
+  std::int64_t epoch_ns_ = 0;
   std::chrono::steady_clock::time_point t0_{};
   bool progress_shown_ = false;
   double last_line_s_ = -1e9;

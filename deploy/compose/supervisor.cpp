@@ -4,6 +4,7 @@
 #include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -50,7 +51,44 @@ void child_io_and_signals(int log_fd) {
   sigemptyset(&none);
   ::sigprocmask(SIG_SETMASK, &none, nullptr);
 }
+// In a forked child, before exec: the scheduling policy, inherited by every thread the node
+// creates (Fast DDS 2.9 has no per-thread settings). A refusal is one line in the log; the
+// node runs on (and reports the policy it got in its metrics).
+void apply_sched(const config::ResolvedSched& r, int log_fd) {
+  using config::SchedPolicy;
+  sched_param sp{};
+  int policy = SCHED_OTHER;
+  switch (r.policy) {
+    case SchedPolicy::kFifo: policy = SCHED_FIFO; sp.sched_priority = r.priority; break;
+    case SchedPolicy::kRr: policy = SCHED_RR; sp.sched_priority = r.priority; break;
+    case SchedPolicy::kBatch: policy = SCHED_BATCH; break;
+    case SchedPolicy::kIdle: policy = SCHED_IDLE; break;
+    case SchedPolicy::kAuto:
+    case SchedPolicy::kOther: policy = SCHED_OTHER; break;
+  }
+  if (policy != SCHED_OTHER && ::sched_setscheduler(0, policy, &sp) != 0) {
+    const char msg[] = "uvms-compose: warning: scheduling policy refused; running on other\n";
+    (void)!::write(log_fd, msg, sizeof msg - 1);
+  }
+  if (r.nice != 0 && ::setpriority(PRIO_PROCESS, 0, r.nice) != 0) {
+    const char msg[] = "uvms-compose: warning: nice value refused\n";
+    (void)!::write(log_fd, msg, sizeof msg - 1);
+  }
+}
 }  // namespace
+
+int probe_realtime() {
+  const pid_t pid = ::fork();
+  if (pid < 0) return errno;
+  if (pid == 0) {
+    sched_param sp{};
+    sp.sched_priority = 1;
+    ::_exit(::sched_setscheduler(0, SCHED_FIFO, &sp) == 0 ? 0 : (errno & 0x7f));
+  }
+  int st = 0;
+  if (::waitpid(pid, &st, 0) != pid || !WIFEXITED(st)) return EPERM;
+  return WEXITSTATUS(st);
+}
 
 std::string local_time(const char* format) {
   const std::time_t now = std::time(nullptr);
@@ -111,6 +149,7 @@ void spawn(Child& c, const std::vector<std::string>& extra_env) {
       (void)!::write(log_fd, msg, sizeof msg - 1);
       ::_exit(126);
     }
+    apply_sched(c.sched, log_fd);
     child_io_and_signals(log_fd);
     ::execve(argv[0], argv.data(), env.data());
     const char msg[] = "uvms-compose: exec failed\n";

@@ -28,7 +28,12 @@ struct Child {
   std::optional<int> exit_code;   ///< last exit code (128 + signal for a signal)
   std::optional<int> exit_signal; ///< signal that ended it, if any
   std::chrono::steady_clock::time_point started{};
+  config::ResolvedSched sched{};  ///< applied in the child before exec
 };
+
+/// 0 if children may be put on SCHED_FIFO here, else the errno of the refusal (EPERM without
+/// root or CAP_SYS_NICE, or in a cgroup without a real-time budget). Probed in a forked child.
+int probe_realtime();
 
 /// The local time in strftime `format` (run folder names: "%Y%m%d-%H%M%S").
 std::string local_time(const char* format);
@@ -37,7 +42,8 @@ std::string local_time(const char* format);
 /// Returns nullopt if not found or not executable.
 std::optional<std::filesystem::path> find_executable(const std::string& command);
 
-/// Starts the child (fork/exec, new process group, CPU affinity, log, parent-death signal).
+/// Starts the child (fork/exec, new process group, CPU affinity, scheduling policy, log,
+/// parent-death signal).
 /// extra_env: NAME=VALUE entries added to the environment. Throws std::runtime_error.
 void spawn(Child& c, const std::vector<std::string>& extra_env);
 

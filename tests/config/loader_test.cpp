@@ -318,5 +318,45 @@ TEST_F(DataPathTest, ResolvesAgainstScenarioFolderThenParent) {
                 ", " + root_.string() + ", " + installed_data_dir().string() + ")");
 }
 
+// sched: auto resolves by role (DESIGN.md section 10.3); priority and nice only where they
+// apply; the realtime loops' phases and waits fit in the period.
+TEST(Loader, SchedulingResolvesByRoleAndRejectsSettingsThatDoNotApply) {
+  const Scenario s = parse_scenario(
+      "processes:\n"
+      "  - {name: recorder, command: uvms-recorder}\n"
+      "  - {name: plant, command: /opt/bin/uvms-plant}\n"
+      "  - {name: controller, command: uvms-controller, priority: 80}\n"
+      "  - {name: optimizer, command: uvms-optimizer}\n"
+      "  - {name: tool, command: my-tool, sched: batch, nice: 5}\n",
+      "t.yaml");
+  EXPECT_EQ(resolve_sched(s.processes[0]).policy, SchedPolicy::kOther);
+  const ResolvedSched plant = resolve_sched(s.processes[1]);
+  EXPECT_EQ(plant.policy, SchedPolicy::kFifo);
+  EXPECT_EQ(plant.priority, kDefaultRealtimePriority);
+  EXPECT_EQ(resolve_sched(s.processes[2]).priority, 80);
+  EXPECT_EQ(resolve_sched(s.processes[3]).policy, SchedPolicy::kIdle);
+  const ResolvedSched tool = resolve_sched(s.processes[4]);
+  EXPECT_EQ(tool.policy, SchedPolicy::kBatch);
+  EXPECT_EQ(tool.nice, 5);
+  EXPECT_EQ(tool.priority, 0);
+  EXPECT_EQ(parse_error("processes:\n  - name: rec\n    command: uvms-recorder\n    priority: 10\n"),
+            "test.yaml:4: processes[0].priority: applies to sched fifo and rr only; this process "
+            "runs on 'other'");
+  EXPECT_EQ(parse_error("processes:\n  - name: p\n    command: uvms-plant\n    nice: -5\n"),
+            "test.yaml:4: processes[0].nice: applies to sched other and batch only; this process "
+            "runs on 'fifo'");
+  EXPECT_EQ(parse_error("processes:\n  - {name: p, command: x, sched: fast}\n"),
+            "test.yaml:2: processes[0].sched: expected one of auto, other, batch, idle, fifo, rr, "
+            "got 'fast'");
+  EXPECT_EQ(parse_error("realtime:\n  controller_phase_us: 500\n  input_wait_us: 500\n"),
+            "test.yaml:2: realtime.controller_phase_us: realtime.controller_phase_us + "
+            "realtime.input_wait_us = 1000 us must be below the period plant.dt_s = 1000 us: the "
+            "answer must leave before the plant's next tick");
+  EXPECT_NO_THROW(parse_scenario(
+      "plant:\n  dt_s: 0.002\ncontroller:\n  rate_hz: 500\nrealtime:\n  controller_phase_us: 500\n"
+      "  input_wait_us: 500\n",
+      "t.yaml"));
+}
+
 }  // namespace
 }  // namespace uvms::config

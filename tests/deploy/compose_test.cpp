@@ -110,7 +110,7 @@ TEST(Compose, RequiredChildFailureStopsTheRunAndFails) {
   EXPECT_EQ(j["processes"]["a"]["exit_code"], 0);  // stopped by compose, cleanly
 }
 
-// The node shell's teardown bound (dds/node.hpp, results_ready): a node whose DDS teardown
+// The node shell's teardown bound (node/node.hpp, results_ready): a node whose DDS teardown
 // never ends (Fast DDS 2.9 after a peer was SIGKILLed) still leaves its metrics and exits with
 // its run's code; a node whose teardown ends exits at once and says nothing about it.
 TEST(NodeShell, ABlockedTeardownStillWritesTheMetricsAndExitsWithTheRunsCode) {

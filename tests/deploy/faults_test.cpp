@@ -404,10 +404,9 @@ TEST(Faults, RealtimeRunReportsDeadlineMissesAndLoopLatency) {
   EXPECT_EQ(s.value("clock", ""), "realtime");
   EXPECT_EQ(s.value("deterministic", true), false);  // realtime runs never are
   ASSERT_TRUE(s.contains("deadline_misses") && s["deadline_misses"].is_number_unsigned()) << s;
-  // A controller deadline miss is a wake-up more than a whole period late: the states that came
-  // in meanwhile were answered after the plant had stepped on an older command, so every miss
-  // shows in the recording as a late step (a counter of loop passes or of states would not).
-  EXPECT_LE(count(s, "deadline_misses"), o.late_steps() + 2) << "late steps " << o.late_steps();
+  // A controller deadline miss is a period whose work ended after the next tick (its command
+  // may still have reached the plant in time); late commands are counted by the plant below.
+  EXPECT_LE(count(s, "deadline_misses"), 5000u);
   ASSERT_TRUE(s.contains("loop_latency_us") && s["loop_latency_us"].is_object()) << s;
   const auto& lat = field(s, "loop_latency_us");
   const double p50 = num(lat, "p50"), p99 = num(lat, "p99"), max = num(lat, "max");
@@ -426,8 +425,34 @@ TEST(Faults, RealtimeRunReportsDeadlineMissesAndLoopLatency) {
   // Paced on the wall clock: never ahead, and only behind if the machine stalls.
   EXPECT_GT(num(s, "real_time_factor"), 0.7);
   EXPECT_LT(num(s, "real_time_factor"), 1.02);
+  // Late commands (command k not at the plant by tick k + 1): counted by the plant, and each
+  // one flags the state that follows it (kStateCommandLate) in the recording.
+  const nlohmann::json psum = field(o.metrics("plant"), "summary");
+  const std::uint64_t late = count(psum, "late_commands");
+  ASSERT_NE(late, ~0ULL) << psum;
+  EXPECT_DOUBLE_EQ(num(s, "late_commands_share"), static_cast<double>(late) / 5000.0);
+  std::uint64_t flagged = 0;
+  uvms::bag::BagReader bag(o.out / "run.db");
+  bag.for_each(bag.topic("uvms/state").id, [&](const uvms::bag::Row& row) {
+    uvms::State st;
+    if (ud::deserialize(row.payload.data(), row.payload.size(), st)) {
+      flagged += (st.flags() & uvms::kStateCommandLate) != 0 ? 1 : 0;
+    }
+    return true;
+  });
+  EXPECT_EQ(flagged, late);
+  // What this test saw: a step whose applied torque is not the answer to its own state is a
+  // late command (the plant held the one before); the test may miss some of either.
+  EXPECT_LE(o.late_steps(), late);
+  // The nodes ran on the policies uvms-compose gives them by default (where permitted).
+  if (o.compose_log.find("SCHED_FIFO refused") == std::string::npos) {
+    for (const char* node : {"plant", "observer", "controller"}) {
+      EXPECT_EQ(field(o.metrics(node), "sched").value("policy", ""), "fifo") << node;
+      EXPECT_EQ(field(o.metrics(node), "sched").value("mlockall", false), true) << node;
+    }
+  }
   const nlohmann::json plant = field(o.metrics("plant"), "plant");
-  std::cout << "[ figures  ] realtime healthy: on time " << o.on_time_fraction()
+  std::cout << "[ figures  ] realtime healthy: late commands " << late << ", on time " << o.on_time_fraction()
             << ", loop_latency_us p50 " << p50 << " p99 " << p99
             << " max " << max << ", deadline_misses (controller) "
             << count(s, "deadline_misses") << ", plant deadline_misses "
@@ -466,6 +491,31 @@ TEST(Faults, ControllerKilledInLockstepThePlantRunsItsSafeCommandAndCompletes) {
             << degraded << ", safe " << safe << ", ack_timeouts "
             << count(field(plant, "plant"), "ack_timeouts") << ", wall_s " << num(o.summary, "wall_s")
             << "\n";
+}
+
+// 5a. An optimiser that solves slower than optimizer.timeout_s but stays alive (lockstep): its
+// DDS liveliness holds, so the controller and the observer wait for every period's gains
+// (counted as slow periods), never count it lost, and the run stays deterministic.
+TEST(Faults, SlowOptimizerIsWaitedForAndNotCountedDead) {
+  const Outcome o = run("faults-slow-optimizer",
+                        {"duration_s=1", "optimizer.instances=1", "optimizer.timeout_s=0.02",
+                         "optimizer.max_evals=60000"});
+  expect_completed(o, 1000);
+  const nlohmann::json opt = field(o.metrics("optimizer"), "optimizer");
+  // The solves really were slower than the timeout.
+  EXPECT_GT(num(field(opt, "solve_ms"), "p50"), 20.0) << opt;
+  const nlohmann::json c = field(o.metrics("controller"), "controller");
+  const nlohmann::json obs = field(o.metrics("observer"), "observer");
+  EXPECT_EQ(count(c, "gains_late_periods"), 0u) << c;
+  EXPECT_GE(count(c, "gains_slow_periods"), 5u) << c;
+  EXPECT_EQ(count(obs, "gains_late_periods"), 0u) << obs;
+  EXPECT_EQ(count(field(o.metrics("controller"), "summary"), "degraded_steps"), 0u);
+  EXPECT_EQ(o.summary.value("deterministic", false), true);
+  EXPECT_GE(count(o.summary, "gains_updates"), 5u);
+  std::cout << "[ figures  ] slow optimiser: solve_ms p50 " << num(field(opt, "solve_ms"), "p50")
+            << " against timeout 20 ms, slow periods " << count(c, "gains_slow_periods")
+            << ", late periods " << count(c, "gains_late_periods") << ", gains_updates "
+            << count(o.summary, "gains_updates") << "\n";
 }
 
 // 5. The optimiser dies mid-run (lockstep, restart on-failure as grasp.yaml has it): the

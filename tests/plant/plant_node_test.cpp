@@ -254,12 +254,15 @@ TEST(PlantNode, RealtimeWithoutControllerAppliesTheSafeCommandOnTheWallClock) {
   ASSERT_EQ(r.exit_code, 0) << r.log;
   ASSERT_EQ(r.states.size(), 301u);
   for (std::size_t k = 1; k < r.states.size(); ++k) {
-    EXPECT_EQ(r.states[k].flags(), uvms::kStateSafeCommand | uvms::kStateCommandStale);
+    // Safe and stale, and every command late (none came).
+    EXPECT_EQ(r.states[k].flags(),
+              uvms::kStateSafeCommand | uvms::kStateCommandStale | uvms::kStateCommandLate);
   }
   const auto& sm = r.metrics["summary"];
   EXPECT_EQ(sm["steps"], 300);
   EXPECT_EQ(sm["deterministic"], false);
   EXPECT_EQ(r.metrics["plant"]["stale_steps"], 300);
+  EXPECT_EQ(sm["late_commands"], 300);
   const double wall = sm["wall_s"].get<double>();
   EXPECT_GT(wall, 0.29);
   EXPECT_LT(wall, 1.5);

@@ -6,10 +6,11 @@
 #include <thread>
 
 #include "dds/endpoint.hpp"
-#include "dds/node.hpp"
+#include "node/node.hpp"
 
 using namespace std::chrono_literals;
 namespace ud = uvms::dds;
+namespace un = uvms::node;
 
 namespace {
 struct TestOptions {
@@ -26,7 +27,7 @@ struct TestOptions {
 
 int main(int argc, char** argv) {
   TestOptions t;
-  return ud::run_node(
+  return un::run_node(
       argc, argv,
       {.name = "test-node",
        .about = "uvms-test-node: a stand-in node for tests",
@@ -43,7 +44,7 @@ int main(int argc, char** argv) {
              app.add_flag("--hang-after-results", t.hang_after_results,
                           "after results_ready, block for ever (a teardown that never ends)");
            }},
-      [&](ud::NodeRuntime& rt) {
+      [&](un::NodeRuntime& rt) {
         const auto t0 = std::chrono::steady_clock::now();
         auto elapsed = [&] {
           return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

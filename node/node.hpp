@@ -20,10 +20,14 @@
 
 #include "config/node_cli.hpp"
 #include "config/scenario.hpp"
-#include "dds/health.hpp"
+#include "node/health.hpp"
 #include "dds/participant.hpp"
+#include "node/rate_loop.hpp"
 
-namespace uvms::dds {
+namespace uvms::node {
+
+using dds::Participant;
+
 
 struct NodeDescription {
   std::string name;   ///< default node name (health, logs, metrics)
@@ -81,10 +85,16 @@ class NodeRuntime {
   nlohmann::json metrics_ = nlohmann::json::object();
 };
 
+/// The realtime loop of a node of this scenario: period plant.dt_s, the given phase, the
+/// run's epoch (UVMS_EPOCH_NS).
+RateLoopOptions loop_options(const config::Scenario& s, double phase_us);
+
 /// Parses the command line, loads the scenario, creates the participant and health, runs
 /// body, writes the metrics file and maps failures to a one-line message and exit code:
 /// 0 ok, 1 runtime failure, 2 bad command line or configuration, body's code otherwise.
+/// A process on SCHED_FIFO or SCHED_RR (uvms-compose's `sched:`) locks its memory first
+/// (mlockall), so that no page fault delays its loop; metrics "sched" says what it ran on.
 int run_node(int argc, char** argv, const NodeDescription& description,
              const std::function<int(NodeRuntime&)>& body);
 
-}  // namespace uvms::dds
+}  // namespace uvms::node

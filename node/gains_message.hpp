@@ -7,7 +7,7 @@
 #include "controller/laws.hpp"
 #include "dds/topics.hpp"
 
-namespace uvms::dds {
+namespace uvms::node {
 
 inline control::GainSet from_message(const uvms::Gains& m) {
   control::GainSet g;
@@ -56,4 +56,4 @@ inline void to_message(const control::GainSet& g, uvms::Gains& m) {
   m.feasible(g.feasible);
 }
 
-}  // namespace uvms::dds
+}  // namespace uvms::node

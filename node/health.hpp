@@ -13,7 +13,12 @@
 
 #include "dds/endpoint.hpp"
 
-namespace uvms::dds {
+namespace uvms::node {
+
+using dds::Participant;
+using dds::WaitResult;
+using dds::Writer;
+
 
 class HealthPublisher {
  public:
@@ -60,4 +65,4 @@ class HealthPublisher {
   std::thread thread_;
 };
 
-}  // namespace uvms::dds
+}  // namespace uvms::node

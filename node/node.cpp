@@ -1,4 +1,14 @@
-#include "dds/node.hpp"
+#include "node/node.hpp"
+
+#include "node/peer_liveness.hpp"
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
 
 #include <atomic>
 #include <chrono>
@@ -11,13 +21,49 @@
 #include "config/metrics.hpp"
 #include "dds/signals.hpp"
 
-namespace uvms::dds {
+namespace uvms::node {
+
+using dds::Participant;
+using dds::ShutdownSignals;
+using dds::Vendor;
+
 
 namespace {
 Vendor to_vendor(config::DdsVendor v) {
   return v == config::DdsVendor::kCyclonedds ? Vendor::kCyclonedds : Vendor::kFastdds;
 }
+
+// The policy this process runs on; fifo and rr lock their memory now and later.
+nlohmann::json lock_memory_if_realtime(const std::string& prog) {
+  const int policy = ::sched_getscheduler(0);
+  sched_param sp{};
+  ::sched_getparam(0, &sp);
+  const char* name = policy == SCHED_FIFO    ? "fifo"
+                     : policy == SCHED_RR    ? "rr"
+                     : policy == SCHED_BATCH ? "batch"
+                     : policy == SCHED_IDLE  ? "idle"
+                                             : "other";
+  nlohmann::json j = {{"policy", name}, {"priority", sp.sched_priority},
+                      {"nice", ::getpriority(PRIO_PROCESS, 0)}, {"mlockall", false}};
+  if (policy == SCHED_FIFO || policy == SCHED_RR) {
+    if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      j["mlockall"] = true;
+    } else {
+      std::fprintf(stderr, "%s: warning: mlockall refused (%s); running with pageable memory\n",
+                   prog.c_str(), std::strerror(errno));
+    }
+  }
+  return j;
+}
 }  // namespace
+
+RateLoopOptions loop_options(const config::Scenario& s, double phase_us) {
+  RateLoopOptions o;
+  o.period = std::chrono::nanoseconds(std::llround(s.plant.dt_s * 1e9));
+  o.phase = std::chrono::nanoseconds(std::llround(phase_us * 1e3));
+  o.epoch_ns = epoch_from_environment();
+  return o;
+}
 
 NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario)
     : args_(args), scenario_(std::move(scenario)) {
@@ -31,7 +77,8 @@ NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario
     o.profiles_file = config::resolve_data_path(scenario_, scenario_.dds.profiles_file);
   }
   participant_ = std::make_unique<Participant>(o);
-  health_ = std::make_unique<HealthPublisher>(*participant_, scenario_.vehicle, args_.name);
+  health_ = std::make_unique<HealthPublisher>(*participant_, scenario_.vehicle, args_.name,
+                                              health_period(scenario_.dds.liveness_timeout_s));
 }
 
 NodeRuntime::~NodeRuntime() {
@@ -75,6 +122,7 @@ int run_node(int argc, char** argv, const NodeDescription& d,
   }
 
   const auto t0 = std::chrono::steady_clock::now();
+  const nlohmann::json sched = lock_memory_if_realtime(prog);
   nlohmann::json metrics = nlohmann::json::object();
   int rc = 0;
   std::string error;
@@ -107,6 +155,7 @@ int run_node(int argc, char** argv, const NodeDescription& d,
       std::fprintf(stderr, "%s: %s\n", prog.c_str(), e.what());
       return 2;
     }
+    rt->metrics()["sched"] = sched;
     ShutdownSignals signals([&](int) { rt->request_stop(); });
     const auto exit_code = std::make_shared<std::atomic<int>>(0);  // outlives this frame
     // The teardown watchdog: everything is delivered and written by now; exit with the run's
@@ -154,4 +203,4 @@ int run_node(int argc, char** argv, const NodeDescription& d,
   return rc;
 }
 
-}  // namespace uvms::dds
+}  // namespace uvms::node

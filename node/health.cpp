@@ -1,12 +1,13 @@
-#include "dds/health.hpp"
+#include "node/health.hpp"
 
 #include <unistd.h>
 
-namespace uvms::dds {
+namespace uvms::node {
+
 
 HealthPublisher::HealthPublisher(Participant& p, std::uint32_t vehicle, const std::string& node,
                                  std::chrono::milliseconds period)
-    : writer_(p, topics::kHealth), period_(period) {
+    : writer_(p, dds::topics::kHealth), period_(period) {
   sample_.vehicle(vehicle);
   sample_.node(node.substr(0, uvms::kNodeNameSize - 1));
   sample_.pid(static_cast<std::int32_t>(getpid()));
@@ -59,4 +60,4 @@ void HealthPublisher::run() {
   }
 }
 
-}  // namespace uvms::dds
+}  // namespace uvms::node
