@@ -97,7 +97,7 @@ run_compose() {
   # optimizer.instances=0: the DDS pace of plant, observer and controller (issue 4's target);
   # with the optimiser the solves set the pace (bench/README.md, optimiser section).
   timeout "$((run_timeout + 30))" "$bin/uvms-compose" up "$scenario" --set "duration_s=$duration" \
-    --set optimizer.instances=0 --set "$three_nodes" --set plant.start_state_readers=2 "$@" --quiet --domain "$domain" --timeout "$run_timeout" --out "$dir" >"$dir.log" 2>&1 || rc=$?
+    --set optimizer.instances=0 --set "$three_nodes" "$@" --quiet --domain "$domain" --timeout "$run_timeout" --out "$dir" >"$dir.log" 2>&1 || rc=$?
   [[ $rc -eq 0 ]] || echo "  $name (domain $domain): uvms-compose exited with $rc; see $dir.log" >&2
   "$PY" -c 'import json, sys
 name, domain = sys.argv[2], sys.argv[3]
@@ -156,7 +156,7 @@ for ((k = 1; k <= alternations; k++)); do
   run_sim "$dir"
   if [[ $diagnostics -eq 1 ]]; then
     run_compose lockstep-ctc "$dir" --set controller.law=ctc
-    run_compose lockstep-pc "$dir" --set controller.law=ctc --set plant.start_state_readers=1 \
+    run_compose lockstep-pc "$dir" --set controller.law=ctc \
       --set "$two_nodes"
     run_raw raw-thread "$dir" --reply-in thread
   fi

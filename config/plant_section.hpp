@@ -76,7 +76,7 @@ struct PlantSection {
   std::array<double, 12> tau_max{2000, 2000, 2000, 2000, 2000, 2000, 500, 500, 500, 500, 500, 500};
   int command_timeout_periods = 5;
   double safe_joint_damping = 50.0;
-  int start_state_readers = 1;
+  int extra_state_readers = 0;
   bool operator==(const PlantSection&) const = default;
 };
 
@@ -91,11 +91,12 @@ void Visit(Archive& a, PlantSection& s) {
            .help = "realtime: a command older than this many periods is replaced by the safe command"});
   a.Field("safe_joint_damping", s.safe_joint_damping,
           {.unit = "N m s/rad", .min = 0, .help = "safe command: zero thrust, tau_m = -k dq_m"});
-  a.Field("start_state_readers", s.start_state_readers,
+  a.Field("extra_state_readers", s.extra_state_readers,
           {.min = 0, .max = 64,
-           .help = "uvms/state readers (controller, observer, recorder) to wait for, up to "
-                   "dds.discovery_timeout_s, before state 0 is published; the optimiser "
-                   "instances are added to this count"});
+           .help = "uvms/state readers outside the process list (a tool's, a test's) that the "
+                   "plant also waits for, up to dds.discovery_timeout_s, before state 0; the "
+                   "graph's own (recorder, observer, controller, optimiser instances) are "
+                   "counted from processes"});
 }
 
 }  // namespace uvms::config

@@ -185,6 +185,15 @@ std::size_t recorders_in_graph(const Scenario& scenario) {
   return processes_in_graph(scenario, "uvms-recorder");
 }
 
+std::size_t state_readers_in_graph(const Scenario& scenario) {
+  const std::size_t graph =
+      scenario.processes.empty()
+          ? 1
+          : recorders_in_graph(scenario) + processes_in_graph(scenario, "uvms-observer") +
+                processes_in_graph(scenario, "uvms-controller");
+  return graph + static_cast<std::size_t>(std::max(0, scenario.plant.extra_state_readers));
+}
+
 std::filesystem::path resolve_data_path(const Scenario& scenario, const std::string& relative) {
   namespace fs = std::filesystem;
   const fs::path rel(relative);

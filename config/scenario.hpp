@@ -268,6 +268,10 @@ std::size_t processes_in_graph(const Scenario& scenario, std::string_view comman
 /// How many processes of the graph run `uvms-recorder` (by command file name). Writers wait for
 /// the recorder's readers at start-up, so a recording holds every stream from its first sample.
 std::size_t recorders_in_graph(const Scenario& scenario);
+/// The uvms/state readers the plant waits for before state 0, besides the optimiser instances:
+/// the graph's recorders, observers and controllers (1, its controller, for a plant started
+/// by hand with no process list), plus plant.extra_state_readers.
+std::size_t state_readers_in_graph(const Scenario& scenario);
 /// True if the process runs `uvms-recorder` (by command file name).
 bool is_recorder(const ProcessConfig& process);
 

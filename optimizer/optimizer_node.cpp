@@ -222,8 +222,8 @@ class OptimizerNode {
       // the first solution goes out, or they would see only the newest. At most 2 s: a state
       // reader that does not read gains (a test's) must not stall the run.
       // (+ 1: this process's own migration reader matches its writer too.)
-      const auto want = static_cast<std::size_t>(std::max(0, s_.plant.start_state_readers) +
-                                                  instances_ - 1 + 1);
+      const auto want =
+          uvms::config::state_readers_in_graph(s_) + static_cast<std::size_t>(instances_);
       gains_out_->wait_for_readers(want, std::min(seconds(s_.dds.discovery_timeout_s),
                                                   std::chrono::nanoseconds(2s)));
     }

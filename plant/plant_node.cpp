@@ -2,7 +2,8 @@
 // applies uvms/command, publishes uvms/truth, and measures the loop (latency, NDO error).
 //
 // Start: health RUNNING, then wait (dds.discovery_timeout_s) for a uvms/command writer and
-// plant.start_state_readers uvms/state readers, then state 0.
+// the graph's uvms/state readers (config::state_readers_in_graph, plus the optimiser
+// instances), then state 0.
 // lockstep: state k, then wait for the command with state_seq == k (older ones are dropped),
 //   apply, step, state k+1, then truth k (off the controller's path); normally on the DDS
 //   receive thread as the command arrives (on_command). No command within
@@ -183,8 +184,8 @@ class PlantNode {
     }
     // The optimiser instances (when the law takes their gains) read every state too, and
     // period 0 is solved on state 0.
-    const auto readers = static_cast<std::size_t>(std::max(0, s_.plant.start_state_readers) +
-                                                  uvms::control::gains_instances(s_));
+    const auto readers = uvms::config::state_readers_in_graph(s_) +
+                         static_cast<std::size_t>(uvms::control::gains_instances(s_));
     if (readers > 0 && state_w_.wait_for_readers(readers, left()) != ud::WaitResult::kReady) {
       peers_missing_ = true;
     }

@@ -47,7 +47,6 @@ disturbance:
 plant:
   dt_s: 0.001
   tau_max: [2000, 2000, 2000, 2000, 2000, 2000, 500, 500, 500, 500, 500, 500]
-  start_state_readers: 3
 
 sensors:
   enabled: true           # depth, horizontal fix, AHRS, DVL, encoders: docs/sensors.md

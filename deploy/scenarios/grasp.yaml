@@ -34,7 +34,6 @@ disturbance:            # the paper's Fig. 6 shows steps without values: these a
 plant:
   dt_s: 0.001
   tau_max: [2000, 2000, 2000, 2000, 2000, 2000, 500, 500, 500, 500, 500, 500]   # eq. 39
-  start_state_readers: 3    # recorder, observer and controller (+ the optimiser instances)
 
 controller:
   law: proposed             # proposed | ctc_ndo | ctc_hinf | ctc | smc | pid | hinf_kleinman

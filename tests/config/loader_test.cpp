@@ -358,5 +358,27 @@ TEST(Loader, SchedulingResolvesByRoleAndRejectsSettingsThatDoNotApply) {
       "t.yaml"));
 }
 
+// The plant's start-up count comes from the graph, not from a hand-kept number: the
+// recorders, observers and controllers of the process list, plus the readers outside it.
+TEST(Loader, StateReadersAreCountedFromTheProcessList) {
+  const Scenario graph = parse_scenario(
+      "processes:\n"
+      "  - {name: recorder, command: uvms-recorder}\n"
+      "  - {name: plant, command: uvms-plant}\n"
+      "  - {name: observer, command: /usr/bin/uvms-observer}\n"
+      "  - {name: controller, command: uvms-controller}\n"
+      "  - {name: optimizer, command: uvms-optimizer}\n",
+      "t.yaml");
+  EXPECT_EQ(state_readers_in_graph(graph), 3u);
+  const Scenario with_tool = parse_scenario(
+      "plant:\n  extra_state_readers: 2\nprocesses:\n"
+      "  - {name: plant, command: uvms-plant}\n  - {name: c, command: uvms-controller}\n",
+      "t.yaml");
+  EXPECT_EQ(state_readers_in_graph(with_tool), 3u);
+  EXPECT_EQ(state_readers_in_graph(parse_scenario("seed: 1\n", "t.yaml")), 1u);  // by hand
+  EXPECT_NE(parse_error("plant:\n  start_state_readers: 3\n").find("start_state_readers"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace uvms::config

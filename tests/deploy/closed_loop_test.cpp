@@ -48,7 +48,7 @@ Recording run_dds(const std::vector<std::string>& sets, const std::string& tag,
                                 scenario.string(),
                                 "--out", (dir / "run").string(), "--domain",
                                 std::to_string(lease.domain()), "--quiet",
-                                "--set", "plant.start_state_readers=4",  // + recorder and this test
+                                "--set", "plant.extra_state_readers=1",  // this test
                                 "--set", "recorder.plots=false"};
   for (const auto& s : sets) {
     argv.push_back("--set");

@@ -162,9 +162,9 @@ Outcome run(const std::string& tag, const std::vector<std::string>& sets,
                                 "--quiet",
                                 "--timeout",
                                 "90",
-                                // recorder, observer, controller and this test's state reader
+                                // this test's state reader, besides the graph's
                                 "--set",
-                                "plant.start_state_readers=4",
+                                "plant.extra_state_readers=1",
                                 "--set",
                                 "recorder.plots=false",
                                 "--set",

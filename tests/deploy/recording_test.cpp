@@ -53,7 +53,7 @@ RunResult run(const std::string& tag, const std::vector<std::string>& sets,
   std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(), "up",
                                 (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(),
                                 "--out", r.dir.string(), "--domain", std::to_string(lease.domain()),
-                                "--quiet", "--set", "plant.start_state_readers=4",
+                                "--quiet", "--set", "plant.extra_state_readers=1",
                                 "--set", "recorder.plots=false"};
   for (const auto& s : sets) {
     argv.push_back("--set");
