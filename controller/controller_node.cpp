@@ -16,8 +16,8 @@
 // Gains (optimizer.instances > 0 and a law that takes optimised gains; controller/
 //   gains_selection.hpp, node/gains_follower.hpp): lockstep: at step n P + D wait for every
 //   instance's message of period n and switch to the selected one, for as long as every
-//   optimiser's DDS liveliness holds (a slow solve is not a dead optimiser), else up to
-//   optimizer.timeout_s; a lost optimiser leaves the current gains in use (degraded: the
+//   optimiser's health heartbeats say it is alive and the same process (a slow solve is not a
+//   dead optimiser), else up to optimizer.timeout_s; a lost optimiser leaves the current gains in use (degraded: the
 //   period counts as a degraded step) and is polled without waiting until its messages come
 //   again. realtime: the selected newest message from the next step on. With no instances
 //   every message received is offered and switched in at its state_seq + D, nobody waits.
@@ -224,7 +224,6 @@ class ControllerNode {
   void select_gains(std::uint64_t k, Clock::time_point since) {
     if (s_.clock == uvms::config::Clock::kRealtime) {
       if (const auto g = gains_.take_newest()) offer(*g, k + 1);
-      note_optimizer_state(0);
       return;
     }
     const auto n = gains_.switching_at(k);
@@ -373,11 +372,11 @@ class ControllerNode {
     const Vec12* e = ring_.find(k - 1);
     if (e == nullptr) {
       ++estimates_late_;
+      // Back to the oldest the ring keeps (63) or the liveness timeout allows.
       const auto max_age =
           static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_));
-      for (std::uint64_t back = 2; back <= std::min<std::uint64_t>(k, 63) && e == nullptr; ++back) {
-        if (back <= max_age) e = ring_.find(k - back);
-      }
+      const std::uint64_t oldest = std::min<std::uint64_t>({k, 63, max_age});
+      for (std::uint64_t back = 2; back <= oldest && e == nullptr; ++back) e = ring_.find(k - back);
     }
     if (e == nullptr) {
       ++degraded_steps_;
@@ -412,21 +411,14 @@ class ControllerNode {
   // at the next tick, and its command is late at the plant.
   void realtime() {
     un::RateLoop loop(un::loop_options(s_, s_.realtime.controller_phase_us));
-    const auto wait = std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double, std::micro>(s_.realtime.input_wait_us));
     uvms::State newest;
     std::uint64_t answers = 0, idle_since_answer = 0;
     loop.start(Clock::now());
     while (!rt_.stop_requested()) {
       loop.sleep_to_tick();
-      const auto deadline = loop.tick() + wait;
-      bool fresh = take_new_state(newest);
-      while (!fresh && !rt_.stop_requested()) {
-        const auto now = Clock::now();
-        if (now >= deadline) break;
-        if (states_->wait(deadline - now) == ud::WaitResult::kShutdown) break;
-        fresh = take_new_state(newest);
-      }
+      const bool fresh = loop.take_input(
+          [&] { return take_new_state(newest); },
+          [&](auto timeout) { return states_->wait(timeout) != ud::WaitResult::kShutdown; });
       if (fresh) {
         if (answered_any_ && newest.seq() > answered_ + 1 && controller_) {
           // The states the loop did not answer: the reference passes through them.
@@ -458,11 +450,7 @@ class ControllerNode {
     if (s_.clock == uvms::config::Clock::kRealtime) {
       sum["controller_deadline_misses"] = loop_stats_.overruns;
       auto& l = rt_.metrics()["controller"]["loop"];
-      l["ticks"] = loop_stats_.ticks;
-      l["late_wakeups"] = loop_stats_.late_wakeups;
-      l["overruns"] = loop_stats_.overruns;
-      l["skipped_ticks"] = loop_stats_.skipped_ticks;
-      l["max_wake_us"] = static_cast<double>(loop_stats_.max_wake_ns) * 1e-3;
+      l = un::loop_metrics(loop_stats_);
       l["late_inputs"] = late_inputs_;
       l["states_skipped"] = states_skipped_;
       l["estimates_late"] = estimates_late_;

@@ -62,7 +62,16 @@ RateLoopOptions loop_options(const config::Scenario& s, double phase_us) {
   o.period = std::chrono::nanoseconds(std::llround(s.plant.dt_s * 1e9));
   o.phase = std::chrono::nanoseconds(std::llround(phase_us * 1e3));
   o.epoch_ns = epoch_from_environment();
+  o.input_wait = std::chrono::nanoseconds(std::llround(s.realtime.input_wait_us * 1e3));
   return o;
+}
+
+nlohmann::json loop_metrics(const RateLoopStats& stats) {
+  return {{"ticks", stats.ticks},
+          {"late_wakeups", stats.late_wakeups},
+          {"overruns", stats.overruns},
+          {"skipped_ticks", stats.skipped_ticks},
+          {"max_wake_us", static_cast<double>(stats.max_wake_ns) * 1e-3}};
 }
 
 NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario)

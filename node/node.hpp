@@ -86,8 +86,10 @@ class NodeRuntime {
 };
 
 /// The realtime loop of a node of this scenario: period plant.dt_s, the given phase, the
-/// run's epoch (UVMS_EPOCH_NS).
+/// run's epoch (UVMS_EPOCH_NS), realtime.input_wait_us.
 RateLoopOptions loop_options(const config::Scenario& s, double phase_us);
+/// A loop's figures for a node's metrics ("loop").
+nlohmann::json loop_metrics(const RateLoopStats& stats);
 
 /// Parses the command line, loads the scenario, creates the participant and health, runs
 /// body, writes the metrics file and maps failures to a one-line message and exit code:

@@ -22,6 +22,8 @@ struct RateLoopOptions {
   std::chrono::nanoseconds period{1'000'000};
   std::chrono::nanoseconds phase{0};  ///< this loop's ticks after the grid's, [0, period)
   std::int64_t epoch_ns = 0;          ///< the grid's origin, CLOCK_MONOTONIC ns
+  /// How long after its tick the loop waits for the period's input (take_input).
+  std::chrono::nanoseconds input_wait{0};
   /// Further behind than this many periods, the loop skips to the next tick (counted) rather
   /// than run the missed periods back to back.
   int max_behind_periods = 10;
@@ -58,6 +60,18 @@ class RateLoop {
   Clock::time_point tick() const { return tick_; }
   Clock::time_point next_tick() const { return tick_ + options_.period; }
   std::chrono::nanoseconds period() const { return options_.period; }
+  /// The period's input: take() (true once something new came) until it succeeds, between
+  /// wait(timeout) calls (false: shutdown), until input_wait after the tick. Returns whether
+  /// it came.
+  template <class Take, class Wait>
+  bool take_input(Take take, Wait wait) const {
+    const auto deadline = tick_ + options_.input_wait;
+    while (!take()) {
+      const auto now = Clock::now();
+      if (now >= deadline || !wait(deadline - now)) return false;
+    }
+    return true;
+  }
   /// Ends the period whose work finished at `done`: counts an overrun if done is past the
   /// next tick, and moves to the next tick, or, more than max_behind_periods behind, to the
   /// first tick after done (the ticks in between are counted as skipped).

@@ -163,22 +163,15 @@ int run(un::NodeRuntime& rt) {
     // (node/rate_loop.hpp); each tick steps through the states received, waiting for the
     // period's up to realtime.input_wait_us after the tick.
     uvms::node::RateLoop loop(uvms::node::loop_options(s, s.realtime.observer_phase_us));
-    const auto wait = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double, std::micro>(s.realtime.input_wait_us));
     auto last_state = std::chrono::steady_clock::now();
     loop.start(std::chrono::steady_clock::now());
     while (!rt.stop_requested()) {
       loop.sleep_to_tick();
-      const auto deadline = loop.tick() + wait;
-      std::size_t n = take_states();
-      while (n == 0 && !rt.stop_requested()) {
-        const auto now = std::chrono::steady_clock::now();
-        if (now >= deadline) break;
-        if (states.wait(deadline - now) == ud::WaitResult::kShutdown) break;
-        n = take_states();
-      }
+      const bool fresh = loop.take_input(
+          [&] { return take_states() > 0; },
+          [&](auto timeout) { return states.wait(timeout) != ud::WaitResult::kShutdown; });
       const auto now = std::chrono::steady_clock::now();
-      if (n > 0) {
+      if (fresh) {
         last_state = now;
       } else if (!degraded && est && now - last_state > seconds(s.dds.liveness_timeout_s)) {
         degraded = true;
@@ -202,11 +195,7 @@ int run(un::NodeRuntime& rt) {
   m["observer"]["gains_slow_periods"] = gains.slow_periods();
   m["observer"]["gains_rejected"] = bad_bandwidths;
   if (s.clock == uvms::config::Clock::kRealtime) {
-    m["observer"]["loop"] = {{"ticks", loop_stats.ticks},
-                             {"late_wakeups", loop_stats.late_wakeups},
-                             {"overruns", loop_stats.overruns},
-                             {"skipped_ticks", loop_stats.skipped_ticks},
-                             {"max_wake_us", static_cast<double>(loop_stats.max_wake_ns) * 1e-3}};
+    m["observer"]["loop"] = uvms::node::loop_metrics(loop_stats);
   }
   if (est) {
     const auto& l = est->bandwidth_limit();

@@ -18,7 +18,6 @@
 //   reception time). Deadline miss: state k + 1 published more than a period after its tick.
 //   Late wake-ups (more than a period after a tick) are counted apart, as cyclictest would.
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -517,13 +516,10 @@ class PlantNode {
       sm["late_commands_share"] =
           c.steps > 0 ? static_cast<double>(late_commands_) / static_cast<double>(c.steps) : 0.0;
       sm["plant_deadline_misses"] = loop_stats_.overruns;
-      p["loop"] = {{"ticks", loop_stats_.ticks},
-                   {"late_wakeups", loop_stats_.late_wakeups},
-                   {"overruns", loop_stats_.overruns},
-                   {"skipped_ticks", loop_stats_.skipped_ticks},
-                   {"wake_us", {{"p50", wake_.percentile_ns(0.5) * 1e-3},
-                                {"p99", wake_.percentile_ns(0.99) * 1e-3},
-                                {"max", static_cast<double>(wake_.max_ns()) * 1e-3}}}};
+      p["loop"] = un::loop_metrics(loop_stats_);
+      p["loop"]["wake_us"] = {{"p50", wake_.percentile_ns(0.5) * 1e-3},
+                              {"p99", wake_.percentile_ns(0.99) * 1e-3},
+                              {"max", static_cast<double>(wake_.max_ns()) * 1e-3}};
     }
     p["commands_received"] = commands_received_;
     p["stale_commands"] = stale_commands_;
