@@ -1,7 +1,7 @@
 # uvms_controller: control laws, the H-infinity Riccati solver, the reference generator
 # (pure library: Eigen + the model; no DDS).
 set(_sources)
-foreach(f riccati.cpp reference.cpp laws.cpp gains.cpp controller.cpp gains_selection.cpp)
+foreach(f riccati.cpp reference.cpp laws.cpp gains.cpp controller.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${f})
     list(APPEND _sources ${f})
   endif()

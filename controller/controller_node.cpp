@@ -13,17 +13,19 @@
 //   plant's tick (node/rate_loop.hpp): the newest state, waited for up to
 //   realtime.input_wait_us, with estimate k-1 (else the newest older one); overruns, late
 //   wake-ups and late inputs are counted.
-// Gains (optimizer.instances > 0 and a law that takes optimised gains; controller/
-//   gains_selection.hpp, node/gains_follower.hpp): lockstep: at step n P + D wait for every
+// Gains (optimizer.instances > 0 and a law that takes optimised gains; lockstep/
+//   gains.hpp, node/gains_follower.hpp): lockstep: at step n P + D wait for every
 //   instance's message of period n and switch to the selected one, for as long as every
 //   optimiser's health heartbeats say it is alive and the same process (a slow solve is not a
 //   dead optimiser), else up to optimizer.timeout_s; a lost optimiser leaves the current gains in use (degraded: the
 //   period counts as a degraded step) and is polled without waiting until its messages come
 //   again. realtime: the selected newest message from the next step on. With no instances
 //   every message received is offered and switched in at its state_seq + D, nobody waits.
-// Both use control::Controller, as the in-process harness does.
+// Both use control::Controller and the step protocol's rules (lockstep/protocol.hpp: the
+// estimate k-1 rule, tau_c = 0 without one, the command's status flags; a command the law could
+// not compute is flagged kCommandInvalid and the plant applies its safe command), as the
+// in-process harness does. Non-finite estimates are refused and counted (estimates_rejected).
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -34,7 +36,6 @@
 #include <thread>
 
 #include "controller/controller.hpp"
-#include "controller/gains_selection.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
 #include "node/gains_follower.hpp"
@@ -42,6 +43,8 @@
 #include "node/node.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
+#include "lockstep/gains.hpp"
+#include "lockstep/protocol.hpp"
 #include "plant/plant.hpp"
 
 using namespace std::chrono_literals;
@@ -54,35 +57,6 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-// The last estimates by state_seq (the observer may be a sample ahead of the one we need).
-class EstimateRing {
- public:
-  void put(std::uint64_t seq, const Vec12& tau_c) {
-    auto& e = slots_[seq % slots_.size()];
-    e.seq = seq;
-    e.tau_c = tau_c;
-    e.valid = true;
-    newest_ = std::max(newest_, seq);
-    any_ = true;
-  }
-  const Vec12* find(std::uint64_t seq) const {
-    const auto& e = slots_[seq % slots_.size()];
-    return e.valid && e.seq == seq ? &e.tau_c : nullptr;
-  }
-  const Vec12* newest() const { return any_ ? find(newest_) : nullptr; }
-  std::uint64_t newest_seq() const { return newest_; }
-
- private:
-  struct Slot {
-    std::uint64_t seq = 0;
-    Vec12 tau_c = Vec12::Zero();
-    bool valid = false;
-  };
-  std::array<Slot, 64> slots_{};
-  std::uint64_t newest_ = 0;
-  bool any_ = false;
-};
-
 class ControllerNode {
  public:
   explicit ControllerNode(un::NodeRuntime& rt)
@@ -93,8 +67,8 @@ class ControllerNode {
         dt_(static_cast<double>(uvms::plant::plant_options(s_.plant).dt_ns) * 1e-9),
         uses_estimate_(uvms::control::law_traits(s_.controller.law).uses_estimate),
         // The plant's last state (t = duration) is not answered: the run's steps are 0..N-1.
-        last_step_(static_cast<std::uint64_t>(std::llround(s_.duration_s / dt_))),
-        instances_(uvms::control::gains_instances(s_)),
+        last_step_(uvms::lockstep::run_steps(s_)),
+        instances_(uvms::lockstep::gains_instances(s_)),
         gains_(s_, rt.participant()),
         commands_(rt.participant(), ud::topics::kCommand),
         references_(rt.participant(), ud::topics::kReference) {
@@ -142,7 +116,9 @@ class ControllerNode {
   void drain_estimates() {
     if (!estimates_) return;
     estimates_->take_all([&](const uvms::Estimate& e) {
-      if (e.vehicle() == s_.vehicle) ring_.put(e.state_seq(), vec12(e.tau_c()));
+      if (e.vehicle() == s_.vehicle && !estimates_book_.put(e.state_seq(), vec12(e.tau_c()))) {
+        rt_.health().rejected_samples = estimates_book_.rejected();
+      }
     });
   }
 
@@ -155,14 +131,15 @@ class ControllerNode {
                                                 seconds(0.5 * s_.dds.liveness_timeout_s)));
   }
 
-  // Estimate k-1 for state k, waiting until deadline (wall clock); nullptr = none (degraded).
+  // Estimate k-1 for state k (lockstep::EstimateBook::for_state), waiting until deadline (wall
+  // clock); nullptr = none (degraded).
   const Vec12* estimate_for(std::uint64_t k, Clock::time_point deadline) {
     if (!uses_estimate_ || k == 0) return nullptr;
     for (;;) {
-      const Vec12* e = ring_.find(k - 1);  // often already taken (inputs_ready)
+      const Vec12* e = estimates_book_.for_state(k);  // often already taken (inputs_ready)
       if (e == nullptr) {
         drain_estimates();
-        e = ring_.find(k - 1);
+        e = estimates_book_.for_state(k);
       }
       if (e != nullptr) {
         if (estimate_lost_) {
@@ -262,11 +239,12 @@ class ControllerNode {
       cmd_.tau()[i] = out.tau_body(j);
     }
     for (std::size_t i = 0; i < 3; ++i) ref_.ee_d()[i] = r.ee_d(static_cast<int>(i));
+    const auto status = uvms::lockstep::command_status(out, uses_estimate_, estimate == nullptr, st.seq());
     std::uint32_t flags = 0;
-    if (out.saturated) flags |= uvms::kCommandSaturated;
-    if (uses_estimate_ && estimate == nullptr && st.seq() > 0) {
-      flags |= uvms::kCommandDegraded | uvms::kCommandNoEstimate;
-    }
+    if (status.saturated) flags |= uvms::kCommandSaturated;
+    if (status.degraded) flags |= uvms::kCommandDegraded;
+    if (status.no_estimate) flags |= uvms::kCommandNoEstimate;
+    if (status.invalid) flags |= uvms::kCommandInvalid;
     cmd_.seq(st.seq());
     cmd_.state_seq(st.seq());
     cmd_.t_ns(st.t_ns());
@@ -303,7 +281,7 @@ class ControllerNode {
   bool inputs_ready(std::uint64_t k) {
     if (uses_estimate_ && k > 0 && !estimate_lost_) {
       drain_estimates();
-      if (ring_.find(k - 1) == nullptr) return false;
+      if (estimates_book_.for_state(k) == nullptr) return false;
     }
     if (instances_ > 0 && !gains_.lost()) {
       if (const auto n = gains_.switching_at(k)) {
@@ -338,11 +316,11 @@ class ControllerNode {
       if (uses_estimate_ && k > 0 && !estimate_lost_) {
         wait_unlocked(lk, estimate_deadline(), *estimates_, [&] {
           drain_estimates();
-          return ring_.find(k - 1) != nullptr;
+          return estimates_book_.for_state(k) != nullptr;
         });
       }
       const Vec12* e = estimate_for(k, Clock::now());
-      // e points into ring_, which the receive thread refills meanwhile: copy it.
+      // e points into estimates_book_, which the receive thread refills meanwhile: copy it.
       const std::optional<Vec12> estimate = e ? std::optional<Vec12>(*e) : std::nullopt;
       const auto n = gains_.switching_at(k);
       const auto since = Clock::now();
@@ -365,19 +343,15 @@ class ControllerNode {
   }
 
   // The estimate for state k in realtime: estimate k-1, as in lockstep; if it has not come,
-  // the newest older one (counted), and none once it is older than dds.liveness_timeout_s.
+  // the newest older one (counted), and none once it is older than dds.liveness_timeout_s
+  // (lockstep::EstimateBook::for_state_realtime).
   const Vec12* realtime_estimate(std::uint64_t k) {
     if (!uses_estimate_ || k == 0) return nullptr;
     drain_estimates();
-    const Vec12* e = ring_.find(k - 1);
-    if (e == nullptr) {
-      ++estimates_late_;
-      // Back to the oldest the ring keeps (63) or the liveness timeout allows.
-      const auto max_age =
-          static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_));
-      const std::uint64_t oldest = std::min<std::uint64_t>({k, 63, max_age});
-      for (std::uint64_t back = 2; back <= oldest && e == nullptr; ++back) e = ring_.find(k - back);
-    }
+    const auto max_age = static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_));
+    const auto pick = estimates_book_.for_state_realtime(k, max_age);
+    const Vec12* e = pick.tau_c;
+    if (pick.late) ++estimates_late_;
     if (e == nullptr) {
       ++degraded_steps_;
       rt_.health().stale_inputs = degraded_steps_;
@@ -477,6 +451,7 @@ class ControllerNode {
       auto& m = rt_.metrics()["controller"];
       m["steps"] = c.steps;
       m["gains_rejected"] = c.gains_rejected;
+      m["estimates_rejected"] = estimates_book_.rejected();
       m["gains_late_periods"] = gains_.late_periods();
       m["gains_slow_periods"] = gains_.slow_periods();
       m["invalid_steps"] = c.invalid_steps;
@@ -502,7 +477,7 @@ class ControllerNode {
   ud::Writer<uvms::Command> commands_;
   ud::Writer<uvms::Reference> references_;
   std::optional<uvms::control::Controller> controller_;
-  EstimateRing ring_;
+  uvms::lockstep::EstimateBook estimates_book_;
   uvms::Command cmd_;
   uvms::Reference ref_;
   bool estimate_lost_ = false;

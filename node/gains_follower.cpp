@@ -7,8 +7,8 @@ namespace uvms::node {
 
 GainsFollower::GainsFollower(const config::Scenario& s, dds::Participant& p)
     : s_(s),
-      instances_(control::gains_instances(s)),
-      schedule_(control::gains_schedule(s)),
+      instances_(lockstep::gains_instances(s)),
+      schedule_(lockstep::gains_schedule(s)),
       timeout_(std::chrono::duration_cast<Clock::duration>(dds::seconds(s.optimizer.timeout_s))),
       book_(instances_),
       reader_(p, dds::topics::kGains, dds::topics::kGains.reader_all_profile),

@@ -1,6 +1,6 @@
 #pragma once
 // The consumers' side of uvms/gains (the controller and the observer): one reader, the gains
-// book, and the wait for a period's gains in lockstep (controller/gains_selection.hpp has the
+// book, and the wait for a period's gains in lockstep (lockstep/gains.hpp has the
 // schedule and the selection rule; this adds the DDS side and the liveness rule).
 //
 // Liveness comes from the optimisers' uvms/health heartbeats, not from a data timeout
@@ -20,7 +20,7 @@
 #include <optional>
 
 #include "config/scenario.hpp"
-#include "controller/gains_selection.hpp"
+#include "lockstep/gains.hpp"
 #include "dds/endpoint.hpp"
 #include "node/peer_liveness.hpp"
 
@@ -32,7 +32,7 @@ class GainsFollower {
 
   GainsFollower(const config::Scenario& s, dds::Participant& p);
 
-  /// How many optimiser instances the consumer waits for (control::gains_instances).
+  /// How many optimiser instances the consumer waits for (lockstep::gains_instances).
   int instances() const { return instances_; }
   dds::Reader<uvms::Gains>& reader() { return reader_; }
 
@@ -79,9 +79,9 @@ class GainsFollower {
  private:
   const config::Scenario& s_;
   int instances_;
-  control::GainsSchedule schedule_;
+  lockstep::GainsSchedule schedule_;
   Clock::duration timeout_;
-  control::GainsBook book_;
+  lockstep::GainsBook book_;
   dds::Reader<uvms::Gains> reader_;
   PeerLiveness optimizers_;
   bool lost_ = false;

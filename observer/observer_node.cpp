@@ -9,8 +9,8 @@
 // agree bit for bit. No state within dds.liveness_timeout_s: health degraded, keep waiting.
 // Lockstep: event-driven, each state as it comes. Realtime: a fixed-rate loop at
 // realtime.observer_phase_us after the plant's tick (node/rate_loop.hpp).
-// Bandwidths from the optimiser switch in as the controller's gains do (controller/
-// gains_selection.hpp, node/gains_follower.hpp: lockstep at state n P + D, waiting for the
+// Bandwidths from the optimiser switch in as the controller's gains do (lockstep/
+// gains.hpp, node/gains_follower.hpp: lockstep at state n P + D, waiting for the
 // period's messages while the optimisers are alive; realtime the newest), bumplessly, before
 // the step to that state. (The NDO step runs in this thread,
 // not in a DDS callback: waiting for gains inside the receive thread would block the
@@ -19,7 +19,8 @@
 #include <optional>
 #include <thread>
 
-#include "controller/gains_selection.hpp"
+#include "lockstep/gains.hpp"
+#include "lockstep/protocol.hpp"
 #include "controller/laws.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
@@ -80,7 +81,7 @@ int run(un::NodeRuntime& rt) {
   };
   rt.health().set_state(uvms::NODE_RUNNING, "waiting for uvms/state");
 
-  std::optional<uvms::observer::Estimator> est;
+  uvms::lockstep::ObserverStep obs(nominal, s, dt);
   uvms::State taken;
   uvms::Estimate out;
   out.vehicle(s.vehicle);
@@ -88,33 +89,29 @@ int run(un::NodeRuntime& rt) {
   double min_margin22 = 1e300, max_discrete = 0;
   constexpr std::uint64_t kCheckEvery = 100;  // the conditions at 10 Hz of simulated time
   bool degraded = false;
-  // State k -> estimate k, in order.
+  // State k -> estimate k, in order (lockstep::ObserverStep, as the harness).
   const auto process = [&](const uvms::State& st) {
     const Vec12 q = vec12(st.q()), dq = vec12(st.dq());
     gains.on_step(st.seq());
-    if (!est) {
-      est.emplace(nominal, s, q, dq, dt, uvms::plant::noise_levels(s).sigma_dq);
+    std::optional<uvms::control::GainSet> g;
+    if (obs.started()) {
+      g = select_gains(st.seq());
+      if (st.seq() != last_seq + 1) gaps += st.seq() - last_seq - 1;
+    }
+    const auto r = obs.on_state(q, dq, vec12(st.tau_commanded()), g ? &*g : nullptr);
+    if (r.started) {
       // Estimate 0 must reach the controller, the plant and the recorder: wait until our
       // writer sees the plant's reader and the recorder's (the controller waits for us).
       estimates.wait_for_readers(1 + uvms::config::recorders_in_graph(s),
                                  seconds(s.dds.discovery_timeout_s));
-    } else {
-      if (const auto g = select_gains(st.seq())) {
-        // The controller's validation, so both switch to the same set or neither does.
-        if (!uvms::control::check_gains(*g, s.gains) &&
-            est->set_bandwidth(g->lambda) == uvms::observer::NdoStatus::kOk) {
-          ++switches;
-        } else {
-          ++bad_bandwidths;
-        }
-      }
-      if (st.seq() != last_seq + 1) gaps += st.seq() - last_seq - 1;
-      // The command (its own knowledge), not the actuators' output.
-      if (est->step(q, dq, vec12(st.tau_commanded())) != uvms::observer::NdoStatus::kOk) {
-        ++rejected;
-        rt.health().rejected_samples = rejected;
-      }
     }
+    switches += r.switched ? 1 : 0;
+    bad_bandwidths += r.switch_refused ? 1 : 0;
+    if (r.status != uvms::observer::NdoStatus::kOk) {
+      ++rejected;
+      rt.health().rejected_samples = rejected;
+    }
+    auto* est = &obs.estimator();
     last_seq = st.seq();
     if (st.seq() % kCheckEvery == 0) {
       const auto c = est->check(q, dq);
@@ -150,7 +147,7 @@ int run(un::NodeRuntime& rt) {
       const auto w = states.wait(seconds(s.dds.liveness_timeout_s));
       if (w == ud::WaitResult::kShutdown) break;
       if (w == ud::WaitResult::kTimeout) {
-        if (!degraded && est) {
+        if (!degraded && obs.started()) {
           degraded = true;
           rt.health().set_state(uvms::NODE_DEGRADED, "no uvms/state within the liveness timeout");
         }
@@ -173,7 +170,7 @@ int run(un::NodeRuntime& rt) {
       const auto now = std::chrono::steady_clock::now();
       if (fresh) {
         last_state = now;
-      } else if (!degraded && est && now - last_state > seconds(s.dds.liveness_timeout_s)) {
+      } else if (!degraded && obs.started() && now - last_state > seconds(s.dds.liveness_timeout_s)) {
         degraded = true;
         rt.health().set_state(uvms::NODE_DEGRADED, "no uvms/state within the liveness timeout");
       }
@@ -197,8 +194,8 @@ int run(un::NodeRuntime& rt) {
   if (s.clock == uvms::config::Clock::kRealtime) {
     m["observer"]["loop"] = uvms::node::loop_metrics(loop_stats);
   }
-  if (est) {
-    const auto& l = est->bandwidth_limit();
+  if (obs.started()) {
+    const auto& l = obs.estimator().bandwidth_limit();
     m["observer"]["bandwidth"] = std::vector<double>(l.lambda.data(), l.lambda.data() + 12);
     m["observer"]["bandwidth_feasible"] = l.feasible;
   }

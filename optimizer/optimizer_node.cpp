@@ -26,7 +26,8 @@
 #include <CLI/CLI.hpp>
 
 #include "config/loader.hpp"
-#include "controller/gains_selection.hpp"
+#include "lockstep/gains.hpp"
+#include "lockstep/snapshot.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
 #include "node/gains_message.hpp"
@@ -55,24 +56,17 @@ double percentile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-// A snapshot being assembled from the three streams.
-struct Partial {
-  uvms::opt::Snapshot snap;
-  bool state = false, reference = false, estimate = false;
-  bool complete() const { return state && reference && estimate; }
-};
-
 class OptimizerNode {
  public:
   explicit OptimizerNode(un::NodeRuntime& rt)
       : rt_(rt),
         s_(rt.scenario()),
         instance_(s_.optimizer.instance),
-        instances_(uvms::control::gains_instances(s_)),
-        schedule_(uvms::control::gains_schedule(s_)),
-        noise_(uvms::opt::snapshot_noise(s_)),
+        instances_(uvms::lockstep::gains_instances(s_)),
+        schedule_(uvms::lockstep::gains_schedule(s_)),
         lockstep_(s_.clock == uvms::config::Clock::kLockstep),
-        book_(instances_) {
+        book_(instances_),
+        snapshots_(s_, schedule_, lockstep_) {
     if (instances_ > 0 && instance_ >= s_.optimizer.instances) {
       throw std::invalid_argument("optimizer.instance " + std::to_string(instance_) +
                                   " must be below optimizer.instances " +
@@ -118,7 +112,7 @@ class OptimizerNode {
       const auto w = states_->wait(50ms);
       if (w == ud::WaitResult::kShutdown) break;
       drain();
-      if (auto snap = next_snapshot()) solve(*snap);
+      if (auto snap = snapshots_.take()) solve(*snap);
     }
     gains_out_->wait_for_acknowledgments(1s);
     write_metrics();
@@ -127,60 +121,23 @@ class OptimizerNode {
   }
 
  private:
-  bool wanted(std::uint64_t seq) const {
-    if (solved_any_ && seq <= last_solved_) return false;
-    return lockstep_ ? schedule_.is_solve_step(seq) : true;
-  }
-
-  Partial& slot(std::uint64_t seq) {
-    Partial& p = partial_[seq];
-    p.snap.state_seq = seq;
-    p.snap.law = s_.controller.law;
-    p.snap.noise = noise_;
-    return p;
-  }
-
   void drain() {
     states_->take_all([&](const uvms::State& m) {
-      if (m.vehicle() != s_.vehicle || !wanted(m.seq())) return;
-      Partial& p = slot(m.seq());
-      p.snap.t_ns = m.t_ns();
-      p.snap.q = vec12(m.q());
-      p.snap.dq = vec12(m.dq());
-      p.state = true;
+      if (m.vehicle() == s_.vehicle) {
+        snapshots_.add_state(m.seq(), m.t_ns(), vec12(m.q()), vec12(m.dq()));
+      }
     });
     references_->take_all([&](const uvms::Reference& m) {
-      if (m.vehicle() != s_.vehicle || !wanted(m.state_seq())) return;
-      Partial& p = slot(m.state_seq());
-      p.snap.q_d = vec12(m.q_d());
-      p.snap.dq_d = vec12(m.dq_d());
-      p.snap.ddq_d = vec12(m.ddq_d());
-      p.reference = true;
+      if (m.vehicle() == s_.vehicle) {
+        snapshots_.add_reference(m.state_seq(), vec12(m.q_d()), vec12(m.dq_d()), vec12(m.ddq_d()));
+      }
     });
     estimates_->take_all([&](const uvms::Estimate& m) {
-      if (m.vehicle() != s_.vehicle || !wanted(m.state_seq())) return;
-      Partial& p = slot(m.state_seq());
-      p.snap.tau_c = vec12(m.tau_c());
-      p.estimate = true;
+      if (m.vehicle() == s_.vehicle) snapshots_.add_estimate(m.state_seq(), vec12(m.tau_c()));
     });
     gains_in_->take_all([&](const uvms::Gains& m) {
       if (m.vehicle() == s_.vehicle) book_.add(un::from_message(m));
     });
-    // Realtime keeps only the recent past.
-    while (partial_.size() > 256) partial_.erase(partial_.begin());
-  }
-
-  // The newest complete snapshot not solved yet; older ones are dropped (catching up).
-  std::optional<uvms::opt::Snapshot> next_snapshot() {
-    std::optional<uvms::opt::Snapshot> out;
-    for (auto it = partial_.rbegin(); it != partial_.rend(); ++it) {
-      if (it->second.complete() && wanted(it->first)) {
-        out = it->second.snap;
-        break;
-      }
-    }
-    if (out) partial_.erase(partial_.begin(), partial_.upper_bound(out->state_seq));
-    return out;
   }
 
   // Lockstep migration: the other instances' solutions of period n - 1.
@@ -189,14 +146,7 @@ class OptimizerNode {
     if (!lockstep_ || instances_ < 2 || n == 0 || !solved_any_ || last_period_ + 1 != n) {
       return out;
     }
-    const auto others = [&] {
-      const auto* e = book_.period(n - 1);
-      int c = 0;
-      if (e) {
-        for (const auto& [i, g] : *e) c += static_cast<int>(i) != instance_;
-      }
-      return c;
-    };
+    const auto others = [&] { return uvms::lockstep::migrants_available(book_, n, instance_); };
     const auto deadline = Clock::now() + seconds(s_.optimizer.timeout_s);
     while (others() < instances_ - 1 && Clock::now() < deadline && !rt_.stop_requested()) {
       gains_in_->wait(50ms);
@@ -205,11 +155,7 @@ class OptimizerNode {
       });
     }
     if (others() < instances_ - 1) ++late_migrations_;
-    if (const auto* e = book_.period(n - 1)) {
-      for (const auto& [i, g] : *e) {
-        if (static_cast<int>(i) != instance_) out.push_back(solver_->evaluator().encode(g));
-      }
-    }
+    out = uvms::lockstep::migrants(book_, n, instance_, solver_->evaluator());
     migrations_ += out.size();
     book_.forget_before(n - 1);
     return out;
@@ -238,7 +184,7 @@ class OptimizerNode {
     msg_.evaluations(sol.evals);
     gains_out_->write(msg_);
     solved_any_ = true;
-    last_solved_ = snap.state_seq;
+    snapshots_.solved(snap.state_seq);
     last_period_ = n;
     ++solves_;
     feasible_ += sol.eval.feasible ? 1 : 0;
@@ -281,10 +227,9 @@ class OptimizerNode {
   const uvms::config::Scenario& s_;
   int instance_;
   int instances_;
-  uvms::control::GainsSchedule schedule_;
-  uvms::opt::SnapshotNoise noise_;  // the sensors' noise levels, carried by every snapshot
+  uvms::lockstep::GainsSchedule schedule_;
   bool lockstep_;
-  uvms::control::GainsBook book_;
+  uvms::lockstep::GainsBook book_;
   uvms::model::ModelParams truth_;
   std::optional<uvms::model::Model> nominal_;
   std::optional<uvms::opt::GainsSolver> solver_;
@@ -293,10 +238,10 @@ class OptimizerNode {
   std::optional<ud::Reader<uvms::Estimate>> estimates_;
   std::optional<ud::Reader<uvms::Gains>> gains_in_;
   std::optional<ud::Writer<uvms::Gains>> gains_out_;
-  std::map<std::uint64_t, Partial> partial_;
+  uvms::lockstep::SnapshotAssembler snapshots_;  // after schedule_ and lockstep_
   uvms::Gains msg_;
   bool solved_any_ = false;
-  std::uint64_t last_solved_ = 0, last_period_ = 0;
+  std::uint64_t last_period_ = 0;
   std::uint64_t solves_ = 0, feasible_ = 0, below_seed_ = 0, migrations_ = 0, late_migrations_ = 0;
   std::vector<double> solve_ms_, evals_, gammas_;
 };

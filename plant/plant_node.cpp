@@ -17,6 +17,9 @@
 //   (flags safe | stale). Late command: command k not received by tick k + 1 (its DDS
 //   reception time). Deadline miss: state k + 1 published more than a period after its tick.
 //   Late wake-ups (more than a period after a tick) are counted apart, as cyclictest would.
+// Both: the step protocol's rules (lockstep/protocol.hpp), as the in-process harness: the
+//   command that answers the state (lockstep) or the newest (realtime), and the safe command for
+//   a command flagged kCommandInvalid (counted in invalid_commands, flag kStateSafeCommand).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -29,7 +32,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "controller/gains_selection.hpp"
+#include "lockstep/gains.hpp"
+#include "lockstep/protocol.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
 #include "node/node.hpp"
@@ -132,7 +136,7 @@ class PlantNode {
         estimate_r_(rt.participant(), ud::topics::kEstimate),
         publish_wall_(kPublishRing),
         publish_seq_(kPublishRing, ~0ULL),
-        duration_ns_(std::llround(s_.duration_s * 1e9)),
+        last_step_(uvms::lockstep::run_steps(s_)),
         liveness_(seconds(s_.dds.liveness_timeout_s)),
         period_(std::chrono::nanoseconds(plant.options().dt_ns)),
         lockstep_(s_.clock == uc::Clock::kLockstep),
@@ -184,7 +188,7 @@ class PlantNode {
     // The optimiser instances (when the law takes their gains) read every state too, and
     // period 0 is solved on state 0.
     const auto readers = uvms::config::state_readers_in_graph(s_) +
-                         static_cast<std::size_t>(uvms::control::gains_instances(s_));
+                         static_cast<std::size_t>(uvms::lockstep::gains_instances(s_));
     if (readers > 0 && state_w_.wait_for_readers(readers, left()) != ud::WaitResult::kReady) {
       peers_missing_ = true;
     }
@@ -279,10 +283,21 @@ class PlantNode {
     rt_.health().set_state(degraded ? uvms::NODE_DEGRADED : uvms::NODE_RUNNING, text);
   }
 
-  // Applies command k if it arrived in time; counts what the plant counted.
-  void apply_command(const uvms::Command& c) {
-    const auto status = plant_.apply(to_vec(c.tau()));
-    if (status == up::CommandStatus::kRejected) ++rt_.health().rejected_samples;
+  // Applies command k (lockstep::apply_command: a command the law could not compute gets the
+  // safe command); counts what the plant counted. Returns the state flags it causes.
+  std::uint32_t apply_command(const uvms::Command& c) {
+    const bool valid = (c.flags() & uvms::kCommandInvalid) == 0;
+    switch (uvms::lockstep::apply_command(plant_, to_vec(c.tau()), valid)) {
+      case uvms::lockstep::Applied::kRejected:
+        ++rt_.health().rejected_samples;
+        return 0;
+      case uvms::lockstep::Applied::kSafe:
+        ++invalid_commands_;
+        return uvms::kStateSafeCommand;
+      case uvms::lockstep::Applied::kCommand:
+        break;
+    }
+    return 0;
   }
 
   // --- lockstep ---------------------------------------------------------------------------
@@ -305,27 +320,29 @@ class PlantNode {
     const std::uint64_t seq = c.state_seq();
     record_latency(seq, wall_ns(Clock::now()));
     poll_estimates();
-    if (seq < expect_) {
-      ++stale_commands_;
-      ++rt_.health().stale_inputs;
-      return;
-    }
-    if (seq > expect_) {
-      ++future_commands_;
-      return;
+    switch (uvms::lockstep::match_command(seq, expect_)) {
+      case uvms::lockstep::CommandMatch::kStale:
+        ++stale_commands_;
+        ++rt_.health().stale_inputs;
+        return;
+      case uvms::lockstep::CommandMatch::kFuture:
+        ++future_commands_;
+        return;
+      case uvms::lockstep::CommandMatch::kAnswer:
+        break;
     }
     if (main_turn_ || have_stash_ || degraded_ || rt_.stop_requested() ||
-        plant_.t_ns() + plant_.options().dt_ns >= duration_ns_ || needs_ack_wait(seq + 1)) {
+        plant_.k() + 1 >= last_step_ || needs_ack_wait(seq + 1)) {
       stash_ = c;
       have_stash_ = true;
       cv_.notify_one();
       return;
     }
-    apply_command(c);
+    const std::uint32_t flags = apply_command(c);
     take_truth();
     plant_.step();
     expect_ = plant_.k();
-    stamp_state(0);
+    stamp_state(flags);
     send_state();  // no acknowledgement wait: needs_ack_wait(seq + 1) is false
     truth_w_.write(truth_msg_);
     last_publish_ = Clock::now();
@@ -349,7 +366,7 @@ class PlantNode {
       lk.lock();
       truth_pending = false;
       last_publish_ = Clock::now();
-      if (plant_.t_ns() >= duration_ns_ || rt_.stop_requested()) break;
+      if (plant_.k() >= last_step_ || rt_.stop_requested()) break;
       main_turn_ = false;
       // Wait for the callback's steps until it hands back: a stashed command, a timeout, stop.
       for (;;) {
@@ -382,8 +399,7 @@ class PlantNode {
       if (have_stash_) {
         have_stash_ = false;
         set_degraded(false, "lockstep: commands resumed");
-        apply_command(stash_);
-        flags = 0;
+        flags = apply_command(stash_);
       } else {
         set_degraded(true, "lockstep: no command within dds.liveness_timeout_s: safe command");
         plant_.apply_safe();
@@ -406,17 +422,16 @@ class PlantNode {
     // The grid's phase 0 (node/rate_loop.hpp): state k at tick k, the step of period k at
     // tick k + 1 with the newest command, then state k + 1.
     un::RateLoop loop(un::loop_options(s_, 0));
-    const auto timeout_periods = static_cast<std::uint64_t>(s_.plant.command_timeout_periods);
+    uvms::lockstep::RealtimeCommands commands(
+        static_cast<std::uint64_t>(s_.plant.command_timeout_periods));
     std::uint32_t flags = 0;
-    bool have_command = false;
-    std::uint64_t newest_seq = 0;
     Clock::time_point last_receipt = Clock::now();
     rt_.health().set_state(uvms::NODE_RUNNING, "realtime");
     loop.start(Clock::now());
     loop.sleep_to_tick();
     publish_state(flags);
     loop.end_period(Clock::now());
-    while (!rt_.stop_requested() && plant_.t_ns() < duration_ns_) {
+    while (!rt_.stop_requested() && plant_.k() < last_step_) {
       const auto late = loop.sleep_to_tick();
       wake_.record(late.count());
       if (rt_.stop_requested()) break;
@@ -435,10 +450,8 @@ class PlantNode {
         record_latency(command_.state_seq(), meta.reception_ns);
         last_receipt = Clock::now();
         if (command_.state_seq() == k && meta.reception_ns <= tick_wall_ns) on_time = true;
-        if (!have_command || command_.state_seq() >= newest_seq) {
+        if (commands.offer(command_.state_seq())) {
           newest_ = command_;
-          newest_seq = command_.state_seq();
-          have_command = true;
           fresh = true;
         } else {
           ++stale_commands_;
@@ -447,14 +460,13 @@ class PlantNode {
       }
       if (!on_time) ++late_commands_;
       poll_estimates();
-      const bool stale = !have_command || k > newest_seq + timeout_periods;
-      if (stale) {
+      if (commands.stale_at(k)) {
         plant_.apply_safe();
         flags = uvms::kStateSafeCommand | uvms::kStateCommandStale;
         ++stale_steps_;
       } else {
-        if (fresh) apply_command(newest_);  // otherwise the plant holds the last one
-        flags = 0;
+        // Otherwise the plant holds the last one (its safe command included).
+        flags = fresh ? apply_command(newest_) : (flags & uvms::kStateSafeCommand);
       }
       if (!on_time) flags |= uvms::kStateCommandLate;
       const bool silent = Clock::now() - last_receipt > liveness_;
@@ -524,6 +536,7 @@ class PlantNode {
     p["commands_received"] = commands_received_;
     p["stale_commands"] = stale_commands_;
     p["future_commands"] = future_commands_;
+    p["invalid_commands"] = invalid_commands_;
     p["other_vehicle_commands"] = other_vehicle_;
     p["commands_lost"] = command_r_->lost();
     p["latency_samples"] = latency_.count();
@@ -562,7 +575,7 @@ class PlantNode {
   std::vector<std::uint64_t> publish_seq_;
   up::LatencyHistogram latency_;
   up::EstimateError errors_;
-  std::int64_t duration_ns_;
+  std::uint64_t last_step_;  // the plant publishes state last_step_ and stops
   Clock::duration liveness_;
   Clock::duration period_;
   Clock::time_point wall_start_{}, wall_end_{};
@@ -573,6 +586,7 @@ class PlantNode {
   std::uint64_t degraded_steps_ = 0, stale_steps_ = 0;
   std::uint64_t commands_received_ = 0, stale_commands_ = 0, future_commands_ = 0;
   std::uint64_t other_vehicle_ = 0, ack_timeouts_ = 0;
+  std::uint64_t invalid_commands_ = 0;  // flagged invalid by the controller: safe command
   std::uint64_t slow_commands_ = 0;  // lockstep: commands that came after the timeout, alive
   un::PeerLiveness controllers_;  // the uvms-controller processes of the graph
   std::uint64_t changes_at_publish_ = 0;

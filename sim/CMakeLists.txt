@@ -2,7 +2,7 @@
 # the public simulation API; uvms-sim runs a scenario with it.
 add_library(uvms_sim STATIC simulation.cpp)
 target_include_directories(uvms_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(uvms_sim PUBLIC uvms_plant uvms_observer uvms_controller uvms_optimizer uvms_model_io)
+target_link_libraries(uvms_sim PUBLIC uvms_lockstep uvms_plant uvms_observer uvms_controller uvms_optimizer uvms_model_io)
 uvms_target_defaults(uvms_sim)
 
 add_executable(uvms-sim sim_main.cpp)

@@ -4,7 +4,9 @@
 #include <optional>
 #include <stdexcept>
 
-#include "controller/gains_selection.hpp"
+#include "lockstep/gains.hpp"
+#include "lockstep/protocol.hpp"
+#include "lockstep/snapshot.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
 #include "plant/disturbance.hpp"
@@ -23,13 +25,15 @@ struct Simulation::Parts {
                   : plant::Disturbance::none(options.dt_ns),
               plant::initial_state(s.initial)),
         dt(static_cast<double>(options.dt_ns) * 1e-9),
-        schedule(control::gains_schedule(s)),
-        book(control::gains_instances(s)),
-        noise(opt::snapshot_noise(s)) {
-    duration_steps = static_cast<std::uint64_t>(std::llround(s.duration_s / dt));
+        schedule(lockstep::gains_schedule(s)),
+        book(lockstep::gains_instances(s)),
+        migration(lockstep::gains_instances(s)),
+        snapshots(s, schedule, true),
+        observer(nominal, scenario, dt),
+        uses_estimate(control::law_traits(s.controller.law).uses_estimate),
+        duration_steps(lockstep::run_steps(s)) {
     // The optimiser instances, as uvms-optimizer runs them (lockstep, one solve per period).
-    for (int j = 0; j < control::gains_instances(s); ++j) solvers.emplace_back(nominal, s, j);
-    previous.resize(solvers.size());
+    for (int j = 0; j < lockstep::gains_instances(s); ++j) solvers.emplace_back(nominal, s, j);
   }
 
   config::Scenario scenario;
@@ -39,20 +43,21 @@ struct Simulation::Parts {
   plant::Plant plant;
   double dt;
   std::optional<control::Controller> controller;  // from state 0, as the node
-  std::optional<observer::Estimator> observer;    // from state 0, as the node
-  std::uint64_t duration_steps = 0;
-  control::GainsSchedule schedule;
-  control::GainsBook book;
-  opt::SnapshotNoise noise;
+  lockstep::GainsSchedule schedule;
+  lockstep::GainsBook book;       // the consumers' (controller and observer)
+  lockstep::GainsBook migration;  // the optimiser instances' (uvms/gains as they read it)
+  lockstep::SnapshotAssembler snapshots;
+  lockstep::ObserverStep observer;  // from state 0, as the node
+  bool uses_estimate;
+  std::uint64_t duration_steps;
   std::vector<opt::GainsSolver> solvers;
-  std::vector<std::optional<control::GainSet>> previous;  // each instance's last period
   std::uint64_t solves = 0, solve_evals = 0;
 
   plant::StateSample state;       // state k as measured, kept for the view (the plant moves on)
   plant::StateSample true_state;  // the true state k
   plant::TruthSample truth_k;
-  Vec12 estimate = Vec12::Zero();  // estimate k-1 while computing command k
-  bool have_estimate = false;
+  lockstep::EstimateBook estimates;  // the controller's (uvms/estimate as it reads it)
+  Vec12 estimate = Vec12::Zero();     // estimate k, for the view
   StepView view;
 
   // Statistics the controller does not keep.
@@ -75,10 +80,7 @@ const StepView& Simulation::step() {
   // What the sensors read (uvms/state); the exact state with sensors off.
   const plant::StateSample& st = s.plant.measured();
   const std::uint64_t k = st.k;
-  if (k == 0) {
-    s.controller.emplace(s.nominal, s.scenario, st.q, s.dt);
-    s.observer.emplace(s.nominal, s.scenario, st.q, st.dq, s.dt, s.noise.sigma_dq);
-  }
+  if (k == 0) s.controller.emplace(s.nominal, s.scenario, st.q, s.dt);
   // Gains of period n switch in at step n P + D (controller and observer, DESIGN.md section 3).
   std::optional<control::GainSet> switching;
   if (!s.solvers.empty()) {
@@ -88,53 +90,41 @@ const StepView& Simulation::step() {
       if (switching) s.controller->offer_gains(*switching, k);
     }
   }
-  // Controller on state k, with estimate k-1.
-  const control::LawOutput& cmd =
-      s.controller->step(k, st.q, st.dq, s.have_estimate ? &s.estimate : nullptr, st.ee_position);
-  if (cmd.valid) {
-    s.plant.apply(cmd.tau_body);
-  } else {
-    s.plant.apply_safe();
-  }
+  // Controller on state k, with estimate k-1; the plant applies command k (lockstep/protocol).
+  const Vec12* tau_c = s.uses_estimate ? s.estimates.for_state(k) : nullptr;
+  const control::LawOutput& cmd = s.controller->step(k, st.q, st.dq, tau_c, st.ee_position);
+  lockstep::apply_command(s.plant, cmd.tau_body, cmd.valid);
   const plant::TruthSample& truth = s.plant.truth();
 
   // Observer on state k (in parallel with the controller in the DDS graph).
-  if (switching && !control::check_gains(*switching, s.scenario.gains)) {
-    s.observer->set_bandwidth(switching->lambda);
-  }
-  if (k > 0) s.observer->step(st.q, st.dq, st.tau_commanded);
-  s.estimate = s.observer->estimate();
-  s.have_estimate = true;
+  s.observer.on_state(st.q, st.dq, st.tau_commanded, switching ? &*switching : nullptr);
+  s.estimate = s.observer.estimator().estimate();
+  s.estimates.put(k, s.estimate);
 
   // The optimiser solves period n on the snapshot of state n P (state, reference, estimate k);
   // instance j migrates the other instances' solutions of period n - 1.
-  if (!s.solvers.empty() && s.schedule.is_solve_step(k)) {
-    const std::uint64_t n = s.schedule.period_of_solve_step(k);
-    opt::Snapshot snap;
-    snap.state_seq = k;
-    snap.t_ns = st.t_ns;
-    snap.q = st.q;
-    snap.dq = st.dq;
+  if (!s.solvers.empty()) {
     const auto& ref = s.controller->reference();
-    snap.q_d = ref.q_d;
-    snap.dq_d = ref.dq_d;
-    snap.ddq_d = ref.ddq_d;
-    snap.tau_c = s.estimate;
-    snap.law = s.scenario.controller.law;
-    snap.noise = s.noise;
-    std::vector<std::optional<control::GainSet>> now(s.solvers.size());
-    for (std::size_t j = 0; j < s.solvers.size(); ++j) {
-      std::vector<std::vector<double>> migrants;
-      for (std::size_t i = 0; i < s.solvers.size(); ++i) {
-        if (i != j && s.previous[i]) migrants.push_back(s.solvers[j].evaluator().encode(*s.previous[i]));
+    s.snapshots.add_state(k, st.t_ns, st.q, st.dq);
+    s.snapshots.add_reference(k, ref.q_d, ref.dq_d, ref.ddq_d);
+    s.snapshots.add_estimate(k, s.estimate);
+    if (const auto snap = s.snapshots.take()) {
+      const std::uint64_t n = s.schedule.period_of_solve_step(k);
+      std::vector<opt::Solution> now;
+      for (std::size_t j = 0; j < s.solvers.size(); ++j) {
+        const auto migrants = lockstep::migrants(s.migration, n, static_cast<int>(j),
+                                                 s.solvers[j].evaluator());
+        now.push_back(s.solvers[j].solve(*snap, n, migrants));
+        ++s.solves;
+        s.solve_evals += now.back().evals;
       }
-      const opt::Solution sol = s.solvers[j].solve(snap, n, migrants);
-      s.book.add(sol.gains);
-      now[j] = sol.gains;
-      ++s.solves;
-      s.solve_evals += sol.evals;
+      s.migration.forget_before(n);
+      for (const auto& sol : now) {
+        s.book.add(sol.gains);
+        s.migration.add(sol.gains);
+      }
+      s.snapshots.solved(k);
     }
-    s.previous = std::move(now);
   }
 
   const Vec12 de = s.estimate - truth.tau_lumped;
@@ -194,8 +184,8 @@ const control::Controller& Simulation::controller() const {
   return *p_->controller;
 }
 const observer::Estimator& Simulation::observer() const {
-  if (!p_->observer) throw std::logic_error("Simulation::observer(): no step yet");
-  return *p_->observer;
+  if (!p_->observer.started()) throw std::logic_error("Simulation::observer(): no step yet");
+  return p_->observer.estimator();
 }
 double Simulation::dt() const { return p_->dt; }
 

@@ -8,8 +8,8 @@
 //          k = 0) -> plant applies command k -> truth k -> observer steps to state k
 //          (estimate k) -> [solve step: the optimiser instances solve on state, reference and
 //          estimate k] -> plant integrates to k + 1. At a switch step the selected gains are
-//          offered to the controller and the observer before they compute (controller/
-//          gains_selection.hpp).
+//          offered to the controller and the observer before they compute (lockstep/
+//          gains.hpp).
 
 #include <functional>
 #include <memory>

@@ -83,6 +83,8 @@ struct Peers {
   bool controller = true;        ///< answers state k with fill_command(k) while answer(k)
   bool observer = false;         ///< publishes estimate k = kEstimate on every state k
   int sigint_after_states = -1;  ///< SIGINT to the plant after this many states (-1: never)
+  /// Command k is flagged kCommandInvalid (the law had a non-finite input) while invalid(k).
+  std::function<bool(std::uint64_t)> invalid = [](std::uint64_t) { return false; };
 };
 
 constexpr double kEstimate = 3.0;
@@ -134,6 +136,7 @@ PlantRun run_plant(const fs::path& dir, int domain, const fs::path& scenario,
       }
       if (commands && answer(k)) {
         fill_command(k, c);
+        c.flags(peers.invalid(k) ? uvms::kCommandInvalid : 0u);
         commands->write(c);
         ++r.commands_sent;
       }
@@ -243,6 +246,36 @@ TEST(PlantNode, LockstepGoesDegradedWhenCommandsStopAndCarriesOn) {
   // The safe command: zero thrust, joint damping.
   for (int i = 0; i < 6; ++i)
     EXPECT_EQ(r.states[20].tau_applied()[static_cast<std::size_t>(i)], 0.0);
+}
+
+// The safe command rule of lockstep/protocol.hpp, shared with the harness: a command the law
+// could not compute is never applied; the plant applies its safe command for that step, says so
+// in the state's flags, and is not degraded (the controller answered).
+TEST(PlantNode, AnInvalidCommandGetsTheSafeCommandForThatStep) {
+  ut::DomainLease lease;
+  const auto dir = ut::fresh_dir("plant-invalid");
+  const PlantRun r = run_plant(dir, lease.domain(), write_scenario(dir, lease.domain()),
+                               {"duration_s=0.05"}, always,
+                               {.invalid = [](std::uint64_t k) { return k >= 10 && k < 20; }});
+  ASSERT_EQ(r.exit_code, 0) << r.log;
+  ASSERT_EQ(r.states.size(), 51u);
+  for (std::size_t k = 1; k < r.states.size(); ++k) {
+    const bool safe = k > 10 && k <= 20;  // state k carries command k - 1
+    EXPECT_EQ(r.states[k].flags(), safe ? uvms::kStateSafeCommand : 0u) << "state " << k;
+    uvms::Command c;
+    fill_command(k - 1, c);
+    c.tau()[0] = std::min(c.tau()[0], 2000.0);
+    if (safe) {
+      for (int i = 0; i < 6; ++i) {
+        EXPECT_EQ(r.states[k].tau_applied()[static_cast<std::size_t>(i)], 0.0) << "state " << k;
+      }
+    } else {
+      EXPECT_TRUE(same_bits(r.states[k].tau_applied(), c.tau())) << "state " << k;
+    }
+  }
+  EXPECT_EQ(r.metrics["plant"]["invalid_commands"], 10);
+  EXPECT_EQ(r.metrics["plant"]["safe_steps"], 10);
+  EXPECT_EQ(r.metrics["summary"]["degraded_steps"], 0);
 }
 
 TEST(PlantNode, RealtimeWithoutControllerAppliesTheSafeCommandOnTheWallClock) {

@@ -1,6 +1,7 @@
 #pragma once
-// Which optimiser gains the controller and the observer use, and when (DESIGN.md section 3).
-// One implementation serves both nodes and the in-process harness, so they always agree.
+// The lockstep protocol's gains (DESIGN.md sections 3 and 10.3): which optimiser gains the
+// controller and the observer use, and when, and what the optimiser instances solve on.
+// One implementation serves the nodes and the in-process harness, so they always agree.
 //
 // Lockstep: period n is solved on the snapshot of state n P (P = optimizer.period_s / dt) and
 // switched to at state n P + D (D = gains.delay_steps); the consumers wait for the messages of
@@ -11,11 +12,16 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <vector>
 
 #include "config/scenario.hpp"
 #include "controller/laws.hpp"
+#include "observer/estimator.hpp"
+#include "optimizer/evaluation.hpp"
 
-namespace uvms::control {
+namespace uvms::lockstep {
+
+using control::GainSet;
 
 /// The lockstep solve/switch timetable.
 struct GainsSchedule {
@@ -74,4 +80,19 @@ class GainsBook {
 /// The lockstep comparison: true if a is preferred to b (feasible first, then cost, instance).
 bool better_lockstep(const GainSet& a, const GainSet& b);
 
-}  // namespace uvms::control
+/// The observer's rule for a gain set that switches in (its lambda): the controller's
+/// validation first (control::check_gains against the scenario's bounds), so that both switch
+/// to the same set or neither does, then the NDO's own limits. True if the bandwidth changed.
+bool switch_bandwidth(observer::Estimator& est, const GainSet& g,
+                      const config::GainsSection& bounds);
+
+/// Lockstep migration for instance `instance` solving period n: the other instances'
+/// solutions of period n - 1 in `book`, in instance order, encoded for its starts (none for
+/// period 0).
+std::vector<std::vector<double>> migrants(const GainsBook& book, std::uint64_t n, int instance,
+                                          const opt::Evaluator& evaluator);
+
+/// How many other instances' solutions of period n - 1 are in the book.
+int migrants_available(const GainsBook& book, std::uint64_t n, int instance);
+
+}  // namespace uvms::lockstep

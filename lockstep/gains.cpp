@@ -1,17 +1,20 @@
-#include "controller/gains_selection.hpp"
+#include "lockstep/gains.hpp"
+
+#include "lockstep/protocol.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
+namespace uvms::lockstep {
 
-namespace uvms::control {
+using control::law_traits;
 
 GainsSchedule gains_schedule(const config::Scenario& s) {
   GainsSchedule g;
   const double dt = 1.0 / s.controller.rate_hz;
   g.period_steps = static_cast<std::uint64_t>(std::max(1.0, std::round(s.optimizer.period_s / dt)));
   g.delay_steps = static_cast<std::uint64_t>(s.gains.delay_steps);
-  g.last_step = static_cast<std::uint64_t>(std::llround(s.duration_s / dt));
+  g.last_step = run_steps(s);
   if (gains_instances(s) > 0 && s.clock == config::Clock::kLockstep && g.delay_steps == 0) {
     // Period n is solved on state n P, whose reference the controller publishes at step n P.
     throw std::invalid_argument(
@@ -71,4 +74,32 @@ void GainsBook::forget_before(std::uint64_t period) {
   book_.erase(book_.begin(), book_.lower_bound(period));
 }
 
-}  // namespace uvms::control
+bool switch_bandwidth(observer::Estimator& est, const GainSet& g,
+                      const config::GainsSection& bounds) {
+  if (control::check_gains(g, bounds)) return false;
+  return est.set_bandwidth(g.lambda) == observer::NdoStatus::kOk;
+}
+
+int migrants_available(const GainsBook& book, std::uint64_t n, int instance) {
+  if (n == 0) return 0;
+  const auto* e = book.period(n - 1);
+  int c = 0;
+  if (e) {
+    for (const auto& [i, g] : *e) c += static_cast<int>(i) != instance;
+  }
+  return c;
+}
+
+std::vector<std::vector<double>> migrants(const GainsBook& book, std::uint64_t n, int instance,
+                                          const opt::Evaluator& evaluator) {
+  std::vector<std::vector<double>> out;
+  if (n == 0) return out;
+  if (const auto* e = book.period(n - 1)) {
+    for (const auto& [i, g] : *e) {
+      if (static_cast<int>(i) != instance) out.push_back(evaluator.encode(g));
+    }
+  }
+  return out;
+}
+
+}  // namespace uvms::lockstep
