@@ -33,7 +33,6 @@
 #include <functional>
 #include <mutex>
 #include <optional>
-#include <thread>
 
 #include "controller/controller.hpp"
 #include "dds/convert.hpp"
@@ -70,7 +69,7 @@ class ControllerNode {
         last_step_(uvms::lockstep::run_steps(s_)),
         instances_(uvms::lockstep::gains_instances(s_)),
         gains_(s_, rt.participant()),
-        commands_(rt.participant(), ud::topics::kCommand),
+        commands_(rt.participant(), ud::topics::kCommand, {}, un::stream_deadline(s_)),
         references_(rt.participant(), ud::topics::kReference) {
     cmd_.vehicle(s_.vehicle);
     cmd_.law(static_cast<uvms::ControlLaw>(static_cast<int>(s_.controller.law)));
@@ -79,21 +78,22 @@ class ControllerNode {
     // stall the observer's reliable writer.
     if (uses_estimate_) {
       estimates_.emplace(rt.participant(), ud::topics::kEstimate,
-                         ud::topics::kEstimate.reader_all_profile);
+                         ud::topics::kEstimate.reader_all_profile, un::stream_deadline(s_));
     }
   }
 
   int run() {
     const auto discovery = seconds(s_.dds.discovery_timeout_s);
-    // Command 0 and estimate 0 must not be lost (VOLATILE streams): wait for the peers, give
-    // their side of the match a moment, and only then subscribe to uvms/state, which is what
-    // the plant waits for before it publishes state 0.
-    // The plant and the recorder read commands, the recorder references.
+    // Start-up by protocol: command 0, reference 0 and estimate 0 must not be lost (VOLATILE
+    // streams), so before subscribing to uvms/state (which the plant waits for before it
+    // publishes state 0) our estimate reader matches the observer's writer and our writers
+    // match the readers that exist before us: the plant's and the recorders' (uvms-compose
+    // starts the optimisers after us; we wait for their reference readers before reference
+    // 0, answer_first()).
     const auto recorders = uvms::config::recorders_in_graph(s_);
     if (estimates_) estimates_->wait_for_writers(1, discovery);
     commands_.wait_for_readers(1 + recorders, discovery);
     if (recorders > 0) references_.wait_for_readers(recorders, discovery);
-    std::this_thread::sleep_for(200ms);
     rt_.health().set_state(uvms::NODE_RUNNING, "waiting for uvms/state");
     if (s_.clock == uvms::config::Clock::kLockstep) {
       states_.emplace(
@@ -102,7 +102,8 @@ class ControllerNode {
           ud::topics::kState.reader_all_profile);
       lockstep();
     } else {
-      states_.emplace(rt_.participant(), ud::topics::kState, ud::topics::kState.reader_all_profile);
+      states_.emplace(rt_.participant(), ud::topics::kState, ud::topics::kState.reader_all_profile,
+                      un::stream_deadline(s_));
       realtime();
     }
     commands_.wait_for_acknowledgments(1s);
@@ -218,7 +219,14 @@ class ControllerNode {
 
   void answer(const uvms::State& st, const Vec12* estimate,
               Clock::time_point gains_since = Clock::now()) {
-    if (!controller_) controller_.emplace(nominal_, s_, vec12(st.q()), dt_);
+    if (!controller_) {
+      controller_.emplace(nominal_, s_, vec12(st.q()), dt_);
+      // The first state came: every reader of the graph exists (the plant waited for the
+      // optimisers' state readers too). Reference 0 must reach the optimiser instances.
+      references_.wait_for_readers(uvms::config::recorders_in_graph(s_) +
+                                       static_cast<std::size_t>(instances_),
+                                   seconds(s_.dds.discovery_timeout_s));
+    }
     gains_.on_step(st.seq());
     if (instances_ > 0) {
       select_gains(st.seq(), gains_since);
@@ -279,6 +287,7 @@ class ControllerNode {
   // True if answering state k would not wait (under mu_): estimate k-1 and the gains
   // switching at k are here, or the node has stopped waiting for them (lost).
   bool inputs_ready(std::uint64_t k) {
+    if (!controller_) return false;  // the first answer may wait for readers: main thread
     if (uses_estimate_ && k > 0 && !estimate_lost_) {
       drain_estimates();
       if (estimates_book_.for_state(k) == nullptr) return false;
@@ -428,6 +437,12 @@ class ControllerNode {
       l["late_inputs"] = late_inputs_;
       l["states_skipped"] = states_skipped_;
       l["estimates_late"] = estimates_late_;
+      // DEADLINE (node::stream_deadline): periods without a state or an estimate, or our command.
+      l["dds_deadline_missed"] = {
+          {"requested",
+           {{"uvms/state", states_->deadline_missed()},
+            {"uvms/estimate", estimates_ ? estimates_->deadline_missed() : 0}}},
+          {"offered", {{"uvms/command", commands_.deadline_missed()}}}};
     }
     sum["gains_updates"] = controller_ ? controller_->stats().gains_updates : 0;
     if (controller_) {

@@ -23,6 +23,14 @@ struct SampleMeta {
   std::int64_t reception_ns = 0;          ///< reception timestamp (reader's clock)
 };
 
+/// Settings of one endpoint that come from the scenario, not from its XML profile.
+struct EndpointOptions {
+  /// DEADLINE period (0: the profile's, infinite by default). A writer offers a sample per
+  /// period, a reader requests one; a reader that requests a deadline matches only writers
+  /// that offer one at least as short. Missed periods are counted (deadline_missed()).
+  std::chrono::nanoseconds deadline{0};
+};
+
 namespace detail {
 
 /// Creates the backend's type support object of one message type (opaque here).
@@ -39,17 +47,20 @@ struct TopicKey {
 class WriterImpl;
 class ReaderImpl;
 
-WriterImpl* make_writer(Participant& p, const TopicKey& key, std::string_view profile);
+WriterImpl* make_writer(Participant& p, const TopicKey& key, std::string_view profile,
+                        const EndpointOptions& options = {});
 void destroy(WriterImpl* w);
 bool write(WriterImpl& w, const void* sample);
 std::size_t matched(const WriterImpl& w);
 WaitResult wait_matched(WriterImpl& w, std::size_t n, std::chrono::nanoseconds timeout);
 bool wait_acknowledged(WriterImpl& w, std::chrono::nanoseconds timeout);
+std::uint64_t deadline_missed(const WriterImpl& w);
 
 /// on_data (optional) runs on the backend's receive thread whenever samples arrive
 /// (serialised: never twice at once).
 ReaderImpl* make_reader(Participant& p, const TopicKey& key, std::string_view profile,
-                        std::function<void(ReaderImpl&)> on_data = {});
+                        std::function<void(ReaderImpl&)> on_data = {},
+                        const EndpointOptions& options = {});
 void destroy(ReaderImpl* r);
 bool take_next(ReaderImpl& r, void* sample);
 bool take_next(ReaderImpl& r, void* sample, SampleMeta& meta);
@@ -61,6 +72,7 @@ WaitResult wait_data(ReaderImpl& r, std::chrono::nanoseconds timeout);
 std::size_t matched(const ReaderImpl& r);
 WaitResult wait_matched(ReaderImpl& r, std::size_t n, std::chrono::nanoseconds timeout);
 std::uint64_t lost(const ReaderImpl& r);
+std::uint64_t deadline_missed(const ReaderImpl& r);
 
 struct WriterDeleter {
   void operator()(WriterImpl* w) const { destroy(w); }
@@ -82,9 +94,10 @@ template <class T>
 class Writer {
  public:
   /// profile: XML data_writer profile; empty = the topic's default.
-  Writer(Participant& p, const TopicSpec<T>& spec, std::string_view profile = {})
+  Writer(Participant& p, const TopicSpec<T>& spec, std::string_view profile = {},
+         const EndpointOptions& options = {})
       : impl_(detail::make_writer(p, detail::key_of(spec),
-                                  profile.empty() ? spec.writer_profile : profile)) {}
+                                  profile.empty() ? spec.writer_profile : profile, options)) {}
 
   /// Returns false if the backend refused the sample (counted in failed()).
   bool write(const T& sample) {
@@ -107,6 +120,8 @@ class Writer {
   }
   std::uint64_t written() const { return written_; }
   std::uint64_t failed() const { return failed_; }
+  /// Periods of the offered DEADLINE without a write (EndpointOptions::deadline), total.
+  std::uint64_t deadline_missed() const { return detail::deadline_missed(*impl_); }
 
  private:
   std::unique_ptr<detail::WriterImpl, detail::WriterDeleter> impl_;
@@ -126,13 +141,15 @@ template <class T>
 class Reader {
  public:
   /// profile: XML data_reader profile; empty = the topic's control-loop default.
-  Reader(Participant& p, const TopicSpec<T>& spec, std::string_view profile = {})
+  Reader(Participant& p, const TopicSpec<T>& spec, std::string_view profile = {},
+         const EndpointOptions& options = {})
       : impl_(detail::make_reader(p, detail::key_of(spec),
-                                  profile.empty() ? spec.reader_profile : profile)) {}
+                                  profile.empty() ? spec.reader_profile : profile, {},
+                                  options)) {}
 
   /// Callback reader: on_sample(const T&) runs on the receive thread for every valid sample.
   Reader(Participant& p, const TopicSpec<T>& spec, std::function<void(const T&)> on_sample,
-         std::string_view profile = {})
+         std::string_view profile = {}, const EndpointOptions& options = {})
       : on_sample_(std::move(on_sample)),
         impl_(detail::make_reader(p, detail::key_of(spec),
                                   profile.empty() ? spec.reader_profile : profile,
@@ -140,7 +157,8 @@ class Reader {
                                     while (detail::take_next(r, &callback_scratch_)) {
                                       on_sample_(callback_scratch_);
                                     }
-                                  })) {}
+                                  },
+                                  options)) {}
 
   /// Takes the oldest unread valid sample into out; false when there is none.
   bool take_next(T& out) { return detail::take_next(*impl_, &out); }
@@ -174,6 +192,8 @@ class Reader {
   }
   /// Samples the backend reports lost (never delivered), total.
   std::uint64_t lost() const { return detail::lost(*impl_); }
+  /// Periods of the requested DEADLINE without a sample (EndpointOptions::deadline), total.
+  std::uint64_t deadline_missed() const { return detail::deadline_missed(*impl_); }
 
  private:
   // Declared before impl_: the backend (and its callbacks) is gone before these are.

@@ -256,7 +256,8 @@ class ParticipantImpl {
 
 class WriterImpl : public fdds::DataWriterListener {
  public:
-  WriterImpl(ParticipantImpl& p, const TopicKey& key, std::string_view profile)
+  WriterImpl(ParticipantImpl& p, const TopicKey& key, std::string_view profile,
+             const EndpointOptions& options)
       : p_(p), waitable_(p.shutdown_) {
     auto* t = p.topic(key);
     const std::string prof(profile);
@@ -264,8 +265,10 @@ class WriterImpl : public fdds::DataWriterListener {
     if (p.publisher_->get_datawriter_qos_from_profile(prof, qos) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("DDS data_writer profile '" + prof + "' not found");
     }
-    writer_ =
-        p.publisher_->create_datawriter(t, qos, this, fdds::StatusMask::publication_matched());
+    if (options.deadline.count() > 0) qos.deadline().period = to_duration(options.deadline);
+    writer_ = p.publisher_->create_datawriter(
+        t, qos, this,
+        fdds::StatusMask::publication_matched() << fdds::StatusMask::offered_deadline_missed());
     if (writer_ == nullptr) {
       throw DdsError("cannot create a DDS writer on '" + std::string(key.topic) +
                      "' with profile '" + prof + "' (inconsistent QoS?)");
@@ -281,17 +284,22 @@ class WriterImpl : public fdds::DataWriterListener {
     matched_ = static_cast<std::size_t>(std::max(0, s.current_count));
     waitable_.notify();
   }
+  void on_offered_deadline_missed(fdds::DataWriter*,
+                                  const fdds::OfferedDeadlineMissedStatus& s) override {
+    deadline_missed_ = static_cast<std::uint64_t>(s.total_count);
+  }
 
   ParticipantImpl& p_;
   Waitable waitable_;
   fdds::DataWriter* writer_ = nullptr;
   std::atomic<std::size_t> matched_{0};
+  std::atomic<std::uint64_t> deadline_missed_{0};
 };
 
 class ReaderImpl : public fdds::DataReaderListener {
  public:
   ReaderImpl(ParticipantImpl& p, const TopicKey& key, std::string_view profile,
-             std::function<void(ReaderImpl&)> on_data)
+             std::function<void(ReaderImpl&)> on_data, const EndpointOptions& options)
       : p_(p), waitable_(p.shutdown_), on_data_(std::move(on_data)) {
     auto* t = p.topic(key);
     const std::string prof(profile);
@@ -299,8 +307,10 @@ class ReaderImpl : public fdds::DataReaderListener {
     if (p.subscriber_->get_datareader_qos_from_profile(prof, qos) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("DDS data_reader profile '" + prof + "' not found");
     }
+    if (options.deadline.count() > 0) qos.deadline().period = to_duration(options.deadline);
     const auto mask = fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
-                                                         << fdds::StatusMask::sample_lost();
+                                                         << fdds::StatusMask::sample_lost()
+                                                         << fdds::StatusMask::requested_deadline_missed();
     fdds::DataReader* r = p.subscriber_->create_datareader(t, qos, this, mask);
     if (r == nullptr) {
       throw DdsError("cannot create a DDS reader on '" + std::string(key.topic) +
@@ -332,6 +342,10 @@ class ReaderImpl : public fdds::DataReaderListener {
   void on_sample_lost(fdds::DataReader*, const fdds::SampleLostStatus& s) override {
     lost_ = static_cast<std::uint64_t>(std::max(0, s.total_count));
   }
+  void on_requested_deadline_missed(fdds::DataReader*,
+                                    const eprosima::fastrtps::RequestedDeadlineMissedStatus& s) override {
+    deadline_missed_ = static_cast<std::uint64_t>(s.total_count);
+  }
 
   ParticipantImpl& p_;
   Waitable waitable_;
@@ -345,12 +359,15 @@ class ReaderImpl : public fdds::DataReaderListener {
   fdds::DataReader* reader() const { return reader_.load(); }
   std::atomic<std::size_t> matched_{0};
   std::atomic<std::uint64_t> lost_{0};
+  std::atomic<std::uint64_t> deadline_missed_{0};
   fdds::SampleInfo info_;
 };
 
-WriterImpl* make_writer(Participant& p, const TopicKey& key, std::string_view profile) {
-  return new WriterImpl(p.impl(), key, profile);
+WriterImpl* make_writer(Participant& p, const TopicKey& key, std::string_view profile,
+                        const EndpointOptions& options) {
+  return new WriterImpl(p.impl(), key, profile, options);
 }
+std::uint64_t deadline_missed(const WriterImpl& w) { return w.deadline_missed_; }
 void destroy(WriterImpl* w) { delete w; }
 bool write(WriterImpl& w, const void* sample) {
   return w.writer_->write(const_cast<void*>(sample));
@@ -364,9 +381,10 @@ bool wait_acknowledged(WriterImpl& w, std::chrono::nanoseconds timeout) {
 }
 
 ReaderImpl* make_reader(Participant& p, const TopicKey& key, std::string_view profile,
-                        std::function<void(ReaderImpl&)> on_data) {
-  return new ReaderImpl(p.impl(), key, profile, std::move(on_data));
+                        std::function<void(ReaderImpl&)> on_data, const EndpointOptions& options) {
+  return new ReaderImpl(p.impl(), key, profile, std::move(on_data), options);
 }
+std::uint64_t deadline_missed(const ReaderImpl& r) { return r.deadline_missed_; }
 void destroy(ReaderImpl* r) { delete r; }
 bool take_next(ReaderImpl& r, void* sample) {
   while (r.reader()->take_next_sample(sample, &r.info_) == ReturnCode_t::RETCODE_OK) {

@@ -66,6 +66,14 @@ RateLoopOptions loop_options(const config::Scenario& s, double phase_us) {
   return o;
 }
 
+dds::EndpointOptions stream_deadline(const config::Scenario& s) {
+  dds::EndpointOptions o;
+  if (s.clock == config::Clock::kRealtime) {
+    o.deadline = std::chrono::nanoseconds(std::llround(kDeadlinePeriods * s.plant.dt_s * 1e9));
+  }
+  return o;
+}
+
 nlohmann::json loop_metrics(const RateLoopStats& stats) {
   return {{"ticks", stats.ticks},
           {"late_wakeups", stats.late_wakeups},

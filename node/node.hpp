@@ -21,6 +21,7 @@
 #include "config/node_cli.hpp"
 #include "config/scenario.hpp"
 #include "node/health.hpp"
+#include "dds/endpoint.hpp"
 #include "dds/participant.hpp"
 #include "node/rate_loop.hpp"
 
@@ -90,6 +91,13 @@ class NodeRuntime {
 RateLoopOptions loop_options(const config::Scenario& s, double phase_us);
 /// A loop's figures for a node's metrics ("loop").
 nlohmann::json loop_metrics(const RateLoopStats& stats);
+
+/// The DEADLINE of the 1 kHz streams (uvms/state, uvms/command, uvms/estimate) for their
+/// writers and the loops' readers: in realtime kDeadlinePeriods x plant.dt_s (a sample missing
+/// for a whole period is a miss; jitter within a period is not), in lockstep none. Every
+/// writer of these streams must offer it in realtime, or readers that request it do not match.
+inline constexpr int kDeadlinePeriods = 2;
+dds::EndpointOptions stream_deadline(const config::Scenario& s);
 
 /// Parses the command line, loads the scenario, creates the participant and health, runs
 /// body, writes the metrics file and maps failures to a one-line message and exit code:

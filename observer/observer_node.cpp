@@ -5,7 +5,7 @@
 //
 // State k -> estimate k: the observer starts from state 0 (estimate 0 = 0) and steps to each
 // later state with the torque applied over the step that ended there, exactly as the
-// in-process harness does (observer::Estimator), so a lockstep run over DDS and the harness
+// in-process harness does (lockstep::ObserverStep), so a lockstep run over DDS and the harness
 // agree bit for bit. No state within dds.liveness_timeout_s: health degraded, keep waiting.
 // Lockstep: event-driven, each state as it comes. Realtime: a fixed-rate loop at
 // realtime.observer_phase_us after the plant's tick (node/rate_loop.hpp).
@@ -17,7 +17,6 @@
 // reception of those very gains.)
 #include <chrono>
 #include <optional>
-#include <thread>
 
 #include "lockstep/gains.hpp"
 #include "lockstep/protocol.hpp"
@@ -46,29 +45,16 @@ int run(un::NodeRuntime& rt) {
   const uvms::model::Model nominal(uvms::model::nominal_params(truth, s));
   const double dt = static_cast<double>(uvms::plant::plant_options(s.plant).dt_ns) * 1e-9;
 
-  ud::Writer<uvms::Estimate> estimates(rt.participant(), ud::topics::kEstimate);
-  // The plant sends each state to its readers in the order they matched. The controller needs
-  // state k at once; estimate k is only used for state k+1. So let the controller's state
-  // reader match first: it subscribes 200 ms after it matched our estimate writer
-  // (controller_node.cpp), we 400 ms after its estimate reader matched ours. Measured: about
-  // 20 us less per lockstep step (bench/README.md); the wrong order only costs that again.
-  // (Lockstep only: in realtime the plant does not wait, and a late first estimate would
-  // cost the controller its first steps' estimates.)
-  const std::size_t controllers = s.clock == uvms::config::Clock::kLockstep &&
-                                          uvms::control::law_traits(s.controller.law).uses_estimate
-                                      ? uvms::config::processes_in_graph(s, "uvms-controller")
-                                      : 0;
-  if (controllers > 0) {
-    rt.health().set_state(uvms::NODE_RUNNING, "waiting for the controller");
-    const std::size_t readers = controllers + uvms::config::processes_in_graph(s, "uvms-plant") +
-                                uvms::config::recorders_in_graph(s);
-    if (estimates.wait_for_readers(readers, seconds(s.dds.discovery_timeout_s)) ==
-        ud::WaitResult::kReady) {
-      std::this_thread::sleep_for(400ms);
-    }
-  }
+  ud::Writer<uvms::Estimate> estimates(rt.participant(), ud::topics::kEstimate, {},
+                                       un::stream_deadline(s));
+  const std::size_t estimate_readers =
+      1 + uvms::config::recorders_in_graph(s) +
+      (uvms::control::law_traits(s.controller.law).uses_estimate
+           ? uvms::config::processes_in_graph(s, "uvms-controller")
+           : 0) +
+      static_cast<std::size_t>(uvms::lockstep::gains_instances(s));
   ud::Reader<uvms::State> states(rt.participant(), ud::topics::kState,
-                                 ud::topics::kState.reader_all_profile);
+                                 ud::topics::kState.reader_all_profile, un::stream_deadline(s));
   uvms::node::GainsFollower gains(s, rt.participant());
   std::uint64_t switches = 0, bad_bandwidths = 0;
   // The bandwidths that switch in before the step to state k (nullopt: none).
@@ -100,10 +86,10 @@ int run(un::NodeRuntime& rt) {
     }
     const auto r = obs.on_state(q, dq, vec12(st.tau_commanded()), g ? &*g : nullptr);
     if (r.started) {
-      // Estimate 0 must reach the controller, the plant and the recorder: wait until our
-      // writer sees the plant's reader and the recorder's (the controller waits for us).
-      estimates.wait_for_readers(1 + uvms::config::recorders_in_graph(s),
-                                 seconds(s.dds.discovery_timeout_s));
+      // Estimate 0 must reach every reader of the graph: wait until our writer sees the
+      // plant's, the recorders', the controllers' (when the law takes the estimate) and the
+      // optimiser instances' (the controller and the optimisers wait for us).
+      estimates.wait_for_readers(estimate_readers, seconds(s.dds.discovery_timeout_s));
     }
     switches += r.switched ? 1 : 0;
     bad_bandwidths += r.switch_refused ? 1 : 0;
@@ -193,6 +179,10 @@ int run(un::NodeRuntime& rt) {
   m["observer"]["gains_rejected"] = bad_bandwidths;
   if (s.clock == uvms::config::Clock::kRealtime) {
     m["observer"]["loop"] = uvms::node::loop_metrics(loop_stats);
+    // DEADLINE (node::stream_deadline): periods without a state, and without our estimate.
+    m["observer"]["loop"]["dds_deadline_missed"] = {
+        {"requested", {{"uvms/state", states.deadline_missed()}}},
+        {"offered", {{"uvms/estimate", estimates.deadline_missed()}}}};
   }
   if (obs.started()) {
     const auto& l = obs.estimator().bandwidth_limit();

@@ -20,7 +20,6 @@
 #include <cstring>
 #include <map>
 #include <optional>
-#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -95,13 +94,13 @@ class OptimizerNode {
     estimates_.emplace(p, ud::topics::kEstimate, ud::topics::kEstimate.reader_all_profile);
     gains_in_.emplace(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile);
     gains_out_.emplace(p, ud::topics::kGains);
-    // Reference 0 and estimate 0 must not be lost (VOLATILE streams): match their writers,
-    // give their side a moment, and only then subscribe to uvms/state, which the plant counts
-    // before it publishes state 0 (as the controller does).
+    // Reference 0 and estimate 0 must not be lost (VOLATILE streams): our readers match their
+    // writers before we subscribe to uvms/state, which the plant counts before it publishes
+    // state 0; the controller and the observer wait for our readers on their side before
+    // they write reference 0 and estimate 0.
     const auto discovery = seconds(s_.dds.discovery_timeout_s);
     references_->wait_for_writers(1, discovery);
     estimates_->wait_for_writers(1, discovery);
-    std::this_thread::sleep_for(200ms);
     states_.emplace(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
     msg_.vehicle(s_.vehicle);
     msg_.instance(static_cast<std::uint32_t>(instance_));

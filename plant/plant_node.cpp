@@ -131,7 +131,7 @@ class PlantNode {
         s_(rt.scenario()),
         plant_(plant),
         vehicle_(s_.vehicle),
-        state_w_(rt.participant(), ud::topics::kState),
+        state_w_(rt.participant(), ud::topics::kState, {}, un::stream_deadline(s_)),
         truth_w_(rt.participant(), ud::topics::kTruth),
         estimate_r_(rt.participant(), ud::topics::kEstimate),
         publish_wall_(kPublishRing),
@@ -146,7 +146,8 @@ class PlantNode {
                          std::function<void(const uvms::Command&)>(
                              [this](const uvms::Command& c) { on_command(c); }));
     } else {
-      command_r_.emplace(rt.participant(), ud::topics::kCommand);
+      command_r_.emplace(rt.participant(), ud::topics::kCommand, std::string_view{},
+                         un::stream_deadline(s_));
     }
   }
 
@@ -529,6 +530,9 @@ class PlantNode {
           c.steps > 0 ? static_cast<double>(late_commands_) / static_cast<double>(c.steps) : 0.0;
       sm["plant_deadline_misses"] = loop_stats_.overruns;
       p["loop"] = un::loop_metrics(loop_stats_);
+      // DEADLINE (node::stream_deadline): periods without a command, and without our state.
+      p["loop"]["dds_deadline_missed"] = {{"requested", {{"uvms/command", command_r_->deadline_missed()}}},
+                                          {"offered", {{"uvms/state", state_w_.deadline_missed()}}}};
       p["loop"]["wake_us"] = {{"p50", wake_.percentile_ns(0.5) * 1e-3},
                               {"p99", wake_.percentile_ns(0.99) * 1e-3},
                               {"max", static_cast<double>(wake_.max_ns()) * 1e-3}};

@@ -60,23 +60,34 @@ TEST(Gains, BadMessagesAreRejectedAndCountedAGoodOneSwitchesAfterTheDelay) {
   not_spd.x12(4) = 10.0 * std::sqrt(good.x11(4) * good.x22(4));
   auto faster = good;  // a valid, different set
   for (int i = 0; i < 12; ++i) faster.p(i) *= 1.5;
-  // Separate instances: each is kept (TRANSIENT_LOCAL, KEEP_LAST 1 per instance) for the
-  // controller, which joins later.
-  ASSERT_TRUE(w.write(message(nan, 1, 1, 0)));
-  ASSERT_TRUE(w.write(message(zero_p, 2, 2, 0)));
-  ASSERT_TRUE(w.write(message(not_spd, 3, 3, 0)));
-  ASSERT_TRUE(w.write(message(faster, 4, 4, 200)));
 
   ut::ChildProcess compose(
       {(ut::bin_dir() / "uvms-compose").string(), "up",
        (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(), "--out",
        (dir / "run").string(), "--domain", std::to_string(lease.domain()), "--quiet", "--set",
-       "duration_s=0.6", "--set", "gains.delay_steps=100", "--set", "optimizer.instances=0", "--set", "recorder.plots=false"},
+       "duration_s=0.6", "--set", "gains.delay_steps=100", "--set", "optimizer.instances=0",
+       "--set", "recorder.plots=false", "--set", "plant.extra_state_readers=1"},
       dir / "compose.log");
+  // This reader of uvms/command and the gains writer are outside the graph, so nothing waits
+  // for them: the test holds the run (plant.extra_state_readers = 1: the plant waits for our
+  // uvms/state reader) until the reader has matched the controller's writer and the writer the
+  // gains readers of the recorder, the observer and the controller, and only then writes the
+  // gains (sent at once to matched readers; kept ones reach a late reader only at a
+  // heartbeat, 100 ms, which lockstep outruns) and subscribes.
+  std::optional<ud::Reader<uvms::State>> states;
   std::map<std::uint64_t, std::uint64_t> gains_seq_of;  // state_seq -> gains_seq in use
   std::optional<int> status;
   const auto deadline = std::chrono::steady_clock::now() + 120s;
   while (!status && std::chrono::steady_clock::now() < deadline) {
+    if (!states && commands.matched_writers() > 0 && w.matched_readers() >= 3) {
+      // Separate instances (TRANSIENT_LOCAL, KEEP_LAST 1 per instance): each is kept.
+      ASSERT_TRUE(w.write(message(nan, 1, 1, 0)));
+      ASSERT_TRUE(w.write(message(zero_p, 2, 2, 0)));
+      ASSERT_TRUE(w.write(message(not_spd, 3, 3, 0)));
+      ASSERT_TRUE(w.write(message(faster, 4, 4, 200)));
+      states.emplace(p, ud::topics::kState);
+    }
+    if (states) states->take_all([](const uvms::State&) {});
     commands.take_all([&](const uvms::Command& c) { gains_seq_of[c.state_seq()] = c.gains_seq(); });
     status = compose.wait(0ms);
     if (!status) commands.wait(50ms);

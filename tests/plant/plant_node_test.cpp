@@ -9,6 +9,8 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
@@ -100,7 +102,12 @@ PlantRun run_plant(const fs::path& dir, int domain, const fs::path& scenario,
   ud::Reader<uvms::Health> health(p, ud::topics::kHealth, ud::topics::kHealth.reader_all_profile);
   std::optional<ud::Writer<uvms::Command>> commands;
   std::optional<ud::Writer<uvms::Estimate>> estimates;
-  if (peers.controller) commands.emplace(p, ud::topics::kCommand);
+  // Offers the realtime DEADLINE of the 1 kHz streams (node::stream_deadline), as the
+  // controller does: the realtime plant's command reader requests it.
+  if (peers.controller) {
+    commands.emplace(p, ud::topics::kCommand, std::string_view{},
+                     ud::EndpointOptions{.deadline = 2ms});
+  }
   if (peers.observer) estimates.emplace(p, ud::topics::kEstimate);
   std::vector<std::string> argv{plant_bin(), "--scenario", scenario.string(), "--metrics",
                                 (dir / "metrics.json").string()};
@@ -299,6 +306,30 @@ TEST(PlantNode, RealtimeWithoutControllerAppliesTheSafeCommandOnTheWallClock) {
   const double wall = sm["wall_s"].get<double>();
   EXPECT_GT(wall, 0.29);
   EXPECT_LT(wall, 1.5);
+}
+
+// DEADLINE in realtime: periods without a command are counted at the plant's command reader
+// (requested deadline, 2 periods): many more when the commands stop at state 100 of 500 than
+// when every state is answered. (Fast DDS 2.9 counts a miss per timer event, so the count is
+// not exactly the periods over 2; the comparison is what the test checks.)
+TEST(PlantNode, RealtimeCountsTheMissedDeadlinesOfTheCommandStream) {
+  ut::DomainLease lease;
+  std::map<std::string, nlohmann::json> d;
+  for (const bool stop : {false, true}) {
+    const auto dir = ut::fresh_dir(stop ? "plant-deadline-stop" : "plant-deadline");
+    const PlantRun r = run_plant(dir, lease.domain(), write_scenario(dir, lease.domain()),
+                                 {"clock=realtime", "duration_s=0.5"},
+                                 [stop](std::uint64_t k) { return !stop || k < 100; });
+    ASSERT_EQ(r.exit_code, 0) << r.log;
+    d[stop ? "stop" : "all"] = r.metrics["plant"]["loop"]["dds_deadline_missed"];
+  }
+  const auto missed = [&](const char* run) {
+    return d[run]["requested"]["uvms/command"].get<double>();
+  };
+  std::cout << "[ figures  ] deadline misses, every state answered: " << d["all"]
+            << "; commands stopped at 100: " << d["stop"] << "\n";
+  EXPECT_GE(missed("stop"), 150.0);  // 400 periods without a command
+  EXPECT_GE(missed("stop"), 3.0 * missed("all") + 50.0);
 }
 
 TEST(PlantNode, RealtimeAppliesTheNewestCommand) {
