@@ -99,6 +99,7 @@ struct RealtimeSection {
   double observer_phase_us = 100;
   double controller_phase_us = 100;
   double input_wait_us = 850;
+  int deadline_periods = 0;
 
   bool operator==(const RealtimeSection&) const = default;
 };
@@ -115,6 +116,11 @@ void Visit(Archive& a, RealtimeSection& s) {
           {.unit = "us", .min = 0, .max = 1e6,
            .help = "how long after its tick the observer or the controller waits for the "
                    "period's state before it counts it late and answers the newest it has"});
+  a.Field("deadline_periods", s.deadline_periods,
+          {.unit = "periods", .min = 0, .max = 1000,
+           .help = "DDS DEADLINE of uvms/state, uvms/command and uvms/estimate, offered by "
+                   "their writers and requested by the loops' readers, in plant periods (0: "
+                   "none); misses are counted in each node's loop metrics"});
 }
 
 /// One entry of `processes:`; the list order is the start order.

@@ -88,8 +88,8 @@ class ControllerNode {
     // streams), so before subscribing to uvms/state (which the plant waits for before it
     // publishes state 0) our estimate reader matches the observer's writer and our writers
     // match the readers that exist before us: the plant's and the recorders' (uvms-compose
-    // starts the optimisers after us; we wait for their reference readers before reference
-    // 0, answer_first()).
+    // starts the optimisers after us; answer() waits for their reference readers before
+    // reference 0).
     const auto recorders = uvms::config::recorders_in_graph(s_);
     if (estimates_) estimates_->wait_for_writers(1, discovery);
     commands_.wait_for_readers(1 + recorders, discovery);
@@ -114,11 +114,17 @@ class ControllerNode {
   }
 
  private:
+  // Health: the samples refused so far, gains and estimates.
+  void note_rejected() {
+    rt_.health().rejected_samples =
+        estimates_book_.rejected() + (controller_ ? controller_->stats().gains_rejected : 0);
+  }
+
   void drain_estimates() {
     if (!estimates_) return;
     estimates_->take_all([&](const uvms::Estimate& e) {
       if (e.vehicle() == s_.vehicle && !estimates_book_.put(e.state_seq(), vec12(e.tau_c()))) {
-        rt_.health().rejected_samples = estimates_book_.rejected();
+        note_rejected();
       }
     });
   }
@@ -175,7 +181,7 @@ class ControllerNode {
               ? m.state_seq() + static_cast<std::uint64_t>(s_.gains.delay_steps)
               : k + 1;
       if (controller_->offer_gains(g, std::max(at, k + 1))) {
-        rt_.health().rejected_samples = controller_->stats().gains_rejected;
+        note_rejected();
       }
     });
   }
@@ -193,7 +199,7 @@ class ControllerNode {
 
   void offer(const uvms::control::GainSet& g, std::uint64_t at) {
     if (controller_->offer_gains(g, at)) {
-      rt_.health().rejected_samples = controller_->stats().gains_rejected;
+      note_rejected();
     }
   }
 

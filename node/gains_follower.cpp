@@ -15,7 +15,8 @@ GainsFollower::GainsFollower(const config::Scenario& s, dds::Participant& p)
       optimizers_(p, s, nodes_running(s, "uvms-optimizer")) {}
 
 void GainsFollower::drain() {
-  optimizers_.poll(Clock::now());
+  // Liveness matters to the lockstep wait only; realtime takes the newest, never waits.
+  if (s_.clock == config::Clock::kLockstep) optimizers_.poll(Clock::now());
   reader_.take_all([&](const uvms::Gains& m) {
     if (m.vehicle() != s_.vehicle) return;
     const control::GainSet g = from_message(m);

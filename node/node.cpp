@@ -68,8 +68,9 @@ RateLoopOptions loop_options(const config::Scenario& s, double phase_us) {
 
 dds::EndpointOptions stream_deadline(const config::Scenario& s) {
   dds::EndpointOptions o;
-  if (s.clock == config::Clock::kRealtime) {
-    o.deadline = std::chrono::nanoseconds(std::llround(kDeadlinePeriods * s.plant.dt_s * 1e9));
+  if (s.clock == config::Clock::kRealtime && s.realtime.deadline_periods > 0) {
+    o.deadline = std::chrono::nanoseconds(
+        std::llround(s.realtime.deadline_periods * s.plant.dt_s * 1e9));
   }
   return o;
 }

@@ -93,10 +93,9 @@ RateLoopOptions loop_options(const config::Scenario& s, double phase_us);
 nlohmann::json loop_metrics(const RateLoopStats& stats);
 
 /// The DEADLINE of the 1 kHz streams (uvms/state, uvms/command, uvms/estimate) for their
-/// writers and the loops' readers: in realtime kDeadlinePeriods x plant.dt_s (a sample missing
-/// for a whole period is a miss; jitter within a period is not), in lockstep none. Every
-/// writer of these streams must offer it in realtime, or readers that request it do not match.
-inline constexpr int kDeadlinePeriods = 2;
+/// writers and the loops' readers: in realtime realtime.deadline_periods x plant.dt_s (0, the
+/// default: none), in lockstep none. With a deadline, every writer of these streams must offer
+/// it, or the loops' readers, which request it, do not match that writer.
 dds::EndpointOptions stream_deadline(const config::Scenario& s);
 
 /// Parses the command line, loads the scenario, creates the participant and health, runs

@@ -139,8 +139,9 @@ class PlantNode {
         last_step_(uvms::lockstep::run_steps(s_)),
         liveness_(seconds(s_.dds.liveness_timeout_s)),
         period_(std::chrono::nanoseconds(plant.options().dt_ns)),
-        lockstep_(s_.clock == uc::Clock::kLockstep),
-        controllers_(rt.participant(), s_, un::nodes_running(s_, "uvms-controller")) {
+        lockstep_(s_.clock == uc::Clock::kLockstep) {
+    // Lockstep only: whether a late controller is slow or gone (realtime never waits for it).
+    if (lockstep_) controllers_.emplace(rt.participant(), s_, un::nodes_running(s_, "uvms-controller"));
     if (lockstep_) {
       command_r_.emplace(rt.participant(), ud::topics::kCommand,
                          std::function<void(const uvms::Command&)>(
@@ -218,8 +219,8 @@ class PlantNode {
   // The controller is alive (its health heartbeats, node/peer_liveness.hpp), the same
   // process as when the last state was published. Main thread, under mu_.
   bool controller_alive_since_publish() {
-    controllers_.poll(Clock::now());
-    return controllers_.all_alive() && controllers_.changes() == changes_at_publish_;
+    controllers_->poll(Clock::now());
+    return controllers_->all_alive() && controllers_->changes() == changes_at_publish_;
   }
 
   // Writes state_msg_ (state k). Lockstep may run far ahead of real time: never more than the
@@ -227,7 +228,7 @@ class PlantNode {
   // it waits for the readers' acknowledgements. (Realtime never blocks here.)
   void send_state() {
     const std::uint64_t k = state_msg_.seq();
-    changes_at_publish_ = controllers_.changes();
+    if (controllers_) changes_at_publish_ = controllers_->changes();
     state_w_.write(state_msg_);
     rt_.health().set_progress(state_msg_.t_ns(), k);
     if (needs_ack_wait(k)) {
@@ -592,7 +593,7 @@ class PlantNode {
   std::uint64_t other_vehicle_ = 0, ack_timeouts_ = 0;
   std::uint64_t invalid_commands_ = 0;  // flagged invalid by the controller: safe command
   std::uint64_t slow_commands_ = 0;  // lockstep: commands that came after the timeout, alive
-  un::PeerLiveness controllers_;  // the uvms-controller processes of the graph
+  std::optional<un::PeerLiveness> controllers_;  // lockstep: the graph's uvms-controllers
   std::uint64_t changes_at_publish_ = 0;
   bool slow_ = false;
   // Lockstep: the receive thread's steps and the main thread's turn (on_command).

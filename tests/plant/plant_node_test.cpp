@@ -102,8 +102,8 @@ PlantRun run_plant(const fs::path& dir, int domain, const fs::path& scenario,
   ud::Reader<uvms::Health> health(p, ud::topics::kHealth, ud::topics::kHealth.reader_all_profile);
   std::optional<ud::Writer<uvms::Command>> commands;
   std::optional<ud::Writer<uvms::Estimate>> estimates;
-  // Offers the realtime DEADLINE of the 1 kHz streams (node::stream_deadline), as the
-  // controller does: the realtime plant's command reader requests it.
+  // Offers a DEADLINE of 2 ms (node::stream_deadline with realtime.deadline_periods 2, as the
+  // controller would): a realtime plant's command reader may request up to that.
   if (peers.controller) {
     commands.emplace(p, ud::topics::kCommand, std::string_view{},
                      ud::EndpointOptions{.deadline = 2ms});
@@ -308,8 +308,8 @@ TEST(PlantNode, RealtimeWithoutControllerAppliesTheSafeCommandOnTheWallClock) {
   EXPECT_LT(wall, 1.5);
 }
 
-// DEADLINE in realtime: periods without a command are counted at the plant's command reader
-// (requested deadline, 2 periods): many more when the commands stop at state 100 of 500 than
+// DEADLINE in realtime (realtime.deadline_periods = 2): periods without a command are counted
+// at the plant's command reader (requested deadline): many more when the commands stop at state 100 of 500 than
 // when every state is answered. (Fast DDS 2.9 counts a miss per timer event, so the count is
 // not exactly the periods over 2; the comparison is what the test checks.)
 TEST(PlantNode, RealtimeCountsTheMissedDeadlinesOfTheCommandStream) {
@@ -318,7 +318,7 @@ TEST(PlantNode, RealtimeCountsTheMissedDeadlinesOfTheCommandStream) {
   for (const bool stop : {false, true}) {
     const auto dir = ut::fresh_dir(stop ? "plant-deadline-stop" : "plant-deadline");
     const PlantRun r = run_plant(dir, lease.domain(), write_scenario(dir, lease.domain()),
-                                 {"clock=realtime", "duration_s=0.5"},
+                                 {"clock=realtime", "duration_s=0.5", "realtime.deadline_periods=2"},
                                  [stop](std::uint64_t k) { return !stop || k < 100; });
     ASSERT_EQ(r.exit_code, 0) << r.log;
     d[stop ? "stop" : "all"] = r.metrics["plant"]["loop"]["dds_deadline_missed"];
