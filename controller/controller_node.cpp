@@ -68,6 +68,8 @@ class ControllerNode {
         // The plant's last state (t = duration) is not answered: the run's steps are 0..N-1.
         last_step_(uvms::lockstep::run_steps(s_)),
         instances_(uvms::lockstep::gains_instances(s_)),
+        estimate_max_age_(
+            static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_))),
         gains_(s_, rt.participant()),
         commands_(rt.participant(), ud::topics::kCommand, {}, un::stream_deadline(s_)),
         references_(rt.participant(), ud::topics::kReference) {
@@ -363,8 +365,7 @@ class ControllerNode {
   const Vec12* realtime_estimate(std::uint64_t k) {
     if (!uses_estimate_ || k == 0) return nullptr;
     drain_estimates();
-    const auto max_age = static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_));
-    const auto pick = estimates_book_.for_state_realtime(k, max_age);
+    const auto pick = estimates_book_.for_state_realtime(k, estimate_max_age_);
     const Vec12* e = pick.tau_c;
     if (pick.late) ++estimates_late_;
     if (e == nullptr) {
@@ -443,12 +444,15 @@ class ControllerNode {
       l["late_inputs"] = late_inputs_;
       l["states_skipped"] = states_skipped_;
       l["estimates_late"] = estimates_late_;
-      // DEADLINE (node::stream_deadline): periods without a state or an estimate, or our command.
-      l["dds_deadline_missed"] = {
-          {"requested",
-           {{"uvms/state", states_->deadline_missed()},
-            {"uvms/estimate", estimates_ ? estimates_->deadline_missed() : 0}}},
-          {"offered", {{"uvms/command", commands_.deadline_missed()}}}};
+      // DEADLINE (node::stream_deadline), when set: periods without a state or an estimate,
+      // or our command.
+      if (un::stream_deadline(s_).deadline.count() > 0) {
+        l["dds_deadline_missed"] = {
+            {"requested",
+             {{"uvms/state", states_->deadline_missed()},
+              {"uvms/estimate", estimates_ ? estimates_->deadline_missed() : 0}}},
+            {"offered", {{"uvms/command", commands_.deadline_missed()}}}};
+      }
     }
     sum["gains_updates"] = controller_ ? controller_->stats().gains_updates : 0;
     if (controller_) {
@@ -492,6 +496,7 @@ class ControllerNode {
   bool uses_estimate_;
   std::uint64_t last_step_;
   int instances_;
+  std::uint64_t estimate_max_age_;  // realtime: the oldest estimate used, in states
   uvms::node::GainsFollower gains_;
   bool optimizer_lost_ = false;  // as last shown in health
   std::optional<ud::Reader<uvms::Estimate>> estimates_;

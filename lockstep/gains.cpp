@@ -53,6 +53,12 @@ std::optional<GainSet> GainsBook::select_period(std::uint64_t period) const {
   return *best;
 }
 
+std::optional<GainSet> GainsBook::take_period(std::uint64_t period) {
+  auto g = select_period(period);
+  forget_before(period + 1);
+  return g;
+}
+
 std::optional<GainSet> GainsBook::take_newest() {
   const GainSet* best = nullptr;
   for (const auto& [period, by_instance] : book_) {

@@ -61,6 +61,8 @@ class GainsBook {
   int count(std::uint64_t period) const;
   /// Lockstep choice for period n among what is here (complete() or not).
   std::optional<GainSet> select_period(std::uint64_t period) const;
+  /// Lockstep, at the switch of period n: select_period(n), then forget_before(n + 1).
+  std::optional<GainSet> take_period(std::uint64_t period);
   /// Realtime choice among everything here; nullopt if nothing feasible. Clears the book.
   std::optional<GainSet> take_newest();
   /// The messages of period n by instance (nullptr if none).

@@ -26,7 +26,10 @@ void GainsFollower::drain() {
 }
 
 void GainsFollower::on_step(std::uint64_t k) {
-  if (instances_ == 0 || !schedule_.is_solve_step(k)) return;
+  // Lockstep only: the wait for a period's gains (keep_waiting) is the only reader.
+  if (instances_ == 0 || s_.clock != config::Clock::kLockstep || !schedule_.is_solve_step(k)) {
+    return;
+  }
   const std::uint64_t n = schedule_.period_of_solve_step(k);
   optimizers_.poll(Clock::now());
   changes_at_solve_[n] = optimizers_.changes();
@@ -59,9 +62,7 @@ std::optional<control::GainSet> GainsFollower::finish(std::uint64_t n, Clock::ti
   } else if (now - since >= timeout_) {
     ++slow_periods_;
   }
-  auto g = book_.select_period(n);
-  book_.forget_before(n + 1);
-  return g;
+  return book_.take_period(n);
 }
 
 std::optional<control::GainSet> GainsFollower::take_newest() {

@@ -4,7 +4,6 @@
 
 namespace uvms::node {
 
-
 HealthPublisher::HealthPublisher(Participant& p, std::uint32_t vehicle, const std::string& node,
                                  std::chrono::milliseconds period)
     : writer_(p, dds::topics::kHealth), period_(period) {

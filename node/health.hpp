@@ -1,6 +1,6 @@
 #pragma once
-// The uvms/health heartbeat every node publishes: 1 Hz and at once on a state change, from
-// its own thread, so a node busy in a long computation (an optimiser mid-solve) still shows
+// The uvms/health heartbeat every node publishes: every `period` (node::health_period: a
+// quarter of dds.liveness_timeout_s) and at once on a state change, from its own thread, so a node busy in a long computation (an optimiser mid-solve) still shows
 // as alive.
 
 #include <atomic>
@@ -18,7 +18,6 @@ namespace uvms::node {
 using dds::Participant;
 using dds::WaitResult;
 using dds::Writer;
-
 
 class HealthPublisher {
  public:

@@ -27,7 +27,6 @@ using dds::Participant;
 using dds::ShutdownSignals;
 using dds::Vendor;
 
-
 namespace {
 Vendor to_vendor(config::DdsVendor v) {
   return v == config::DdsVendor::kCyclonedds ? Vendor::kCyclonedds : Vendor::kFastdds;

@@ -3,8 +3,8 @@
 // health heartbeat, Ctrl-C/SIGTERM, metrics on exit, and one-line errors.
 //
 //   int main(int argc, char** argv) {
-//     return uvms::dds::run_node(argc, argv, {.name = "plant", .about = "..."},
-//                                [](uvms::dds::NodeRuntime& rt) { ...; return 0; });
+//     return uvms::node::run_node(argc, argv, {.name = "plant", .about = "..."},
+//                                 [](uvms::node::NodeRuntime& rt) { ...; return 0; });
 //   }
 
 #include <atomic>
@@ -28,7 +28,6 @@
 namespace uvms::node {
 
 using dds::Participant;
-
 
 struct NodeDescription {
   std::string name;   ///< default node name (health, logs, metrics)

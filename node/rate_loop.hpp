@@ -58,8 +58,6 @@ class RateLoop {
   /// otherwise).
   void count_wakeup(std::chrono::nanoseconds late);
   Clock::time_point tick() const { return tick_; }
-  Clock::time_point next_tick() const { return tick_ + options_.period; }
-  std::chrono::nanoseconds period() const { return options_.period; }
   /// The period's input: take() (true once something new came) until it succeeds, between
   /// wait(timeout) calls (false: shutdown), until input_wait after the tick. Returns whether
   /// it came.

@@ -179,10 +179,13 @@ int run(un::NodeRuntime& rt) {
   m["observer"]["gains_rejected"] = bad_bandwidths;
   if (s.clock == uvms::config::Clock::kRealtime) {
     m["observer"]["loop"] = uvms::node::loop_metrics(loop_stats);
-    // DEADLINE (node::stream_deadline): periods without a state, and without our estimate.
-    m["observer"]["loop"]["dds_deadline_missed"] = {
-        {"requested", {{"uvms/state", states.deadline_missed()}}},
-        {"offered", {{"uvms/estimate", estimates.deadline_missed()}}}};
+    // DEADLINE (node::stream_deadline), when set: periods without a state, and without our
+    // estimate.
+    if (un::stream_deadline(s).deadline.count() > 0) {
+      m["observer"]["loop"]["dds_deadline_missed"] = {
+          {"requested", {{"uvms/state", states.deadline_missed()}}},
+          {"offered", {{"uvms/estimate", estimates.deadline_missed()}}}};
+    }
   }
   if (obs.started()) {
     const auto& l = obs.estimator().bandwidth_limit();

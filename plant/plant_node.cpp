@@ -531,9 +531,13 @@ class PlantNode {
           c.steps > 0 ? static_cast<double>(late_commands_) / static_cast<double>(c.steps) : 0.0;
       sm["plant_deadline_misses"] = loop_stats_.overruns;
       p["loop"] = un::loop_metrics(loop_stats_);
-      // DEADLINE (node::stream_deadline): periods without a command, and without our state.
-      p["loop"]["dds_deadline_missed"] = {{"requested", {{"uvms/command", command_r_->deadline_missed()}}},
-                                          {"offered", {{"uvms/state", state_w_.deadline_missed()}}}};
+      // DEADLINE (node::stream_deadline), when set: periods without a command, and without our
+      // state.
+      if (un::stream_deadline(s_).deadline.count() > 0) {
+        p["loop"]["dds_deadline_missed"] = {
+            {"requested", {{"uvms/command", command_r_->deadline_missed()}}},
+            {"offered", {{"uvms/state", state_w_.deadline_missed()}}}};
+      }
       p["loop"]["wake_us"] = {{"p50", wake_.percentile_ns(0.5) * 1e-3},
                               {"p99", wake_.percentile_ns(0.99) * 1e-3},
                               {"max", static_cast<double>(wake_.max_ns()) * 1e-3}};

@@ -85,8 +85,7 @@ const StepView& Simulation::step() {
   std::optional<control::GainSet> switching;
   if (!s.solvers.empty()) {
     if (const auto n = s.schedule.period_switching_at(k)) {
-      switching = s.book.select_period(*n);
-      s.book.forget_before(*n + 1);
+      switching = s.book.take_period(*n);
       if (switching) s.controller->offer_gains(*switching, k);
     }
   }

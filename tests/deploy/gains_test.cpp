@@ -11,6 +11,7 @@
 
 #include "controller/gains.hpp"
 #include "dds/endpoint.hpp"
+#include "node/gains_message.hpp"
 #include "tests/support/test_support.hpp"
 
 using namespace std::chrono_literals;
@@ -19,25 +20,15 @@ namespace ud = uvms::dds;
 
 namespace {
 
-uvms::Gains message(const uvms::control::GainSet& g, std::uint64_t seq, std::uint32_t instance,
+// The message an optimiser would send for g (node::to_message), with these ids.
+uvms::Gains message(uvms::control::GainSet g, std::uint64_t seq, std::uint32_t instance,
                     std::uint64_t state_seq) {
+  g.seq = seq;
+  g.instance = instance;
+  g.state_seq = state_seq;
+  g.feasible = true;
   uvms::Gains m;
-  m.instance(instance);
-  m.seq(seq);
-  m.state_seq(state_seq);
-  for (std::size_t i = 0; i < 12; ++i) {
-    const int j = static_cast<int>(i);
-    m.p()[i] = g.p(j);
-    m.v()[i] = g.v(j);
-    m.x11()[i] = g.x11(j);
-    m.x12()[i] = g.x12(j);
-    m.x22()[i] = g.x22(j);
-    m.w1()[i] = g.w1(j);
-    m.w2()[i] = g.w2(j);
-    m.lambda()[i] = g.lambda(j);
-  }
-  m.gamma(g.gamma);
-  m.feasible(true);
+  uvms::node::to_message(g, m);
   return m;
 }
 
