@@ -29,6 +29,8 @@ inline constexpr std::size_t kMaxProcessNameLength = 31;
 
 enum class Clock { kLockstep, kRealtime };
 enum class DdsVendor { kFastdds, kCyclonedds };
+/// A process entry's vendor: the graph's (dds.vendor) unless named.
+enum class ProcessVendor { kDefault, kFastdds, kCyclonedds };
 enum class RestartPolicy { kNever, kOnFailure };
 /// A process's CPU scheduling policy (sched(7)); kAuto picks by role (ProcessConfig).
 enum class SchedPolicy { kAuto, kOther, kBatch, kIdle, kFifo, kRr };
@@ -40,6 +42,10 @@ struct EnumTraits<Clock> {
 template <>
 struct EnumTraits<DdsVendor> {
   static constexpr std::array<std::string_view, 2> kNames{"fastdds", "cyclonedds"};
+};
+template <>
+struct EnumTraits<ProcessVendor> {
+  static constexpr std::array<std::string_view, 3> kNames{"default", "fastdds", "cyclonedds"};
 };
 template <>
 struct EnumTraits<RestartPolicy> {
@@ -61,6 +67,7 @@ struct DdsConfig {
   DdsVendor vendor = DdsVendor::kFastdds;
   int domain = 0;
   std::string profiles_file = "qos/fastdds_profiles.xml";
+  std::string cyclone_config_file = "qos/cyclonedds.xml";
   std::string participant_profile = "uvms_participant";
   double liveness_timeout_s = 2.0;
   double discovery_timeout_s = 10.0;
@@ -70,11 +77,16 @@ struct DdsConfig {
 
 template <class Archive>
 void Visit(Archive& a, DdsConfig& s) {
-  a.Field("vendor", s.vendor, {.help = "DDS implementation"});
+  a.Field("vendor", s.vendor,
+          {.help = "DDS implementation of the graph; a process entry's vendor overrides it"});
   a.Field("domain", s.domain, {.min = 0, .max = kMaxDomain, .help = "DDS domain id"});
   a.Field("profiles_file", s.profiles_file,
           {.help = "QoS/transport XML; relative paths are relative to the scenario file's folder, "
                    "then the installed data folder"});
+  a.Field("cyclone_config_file", s.cyclone_config_file,
+          {.help = "Cyclone DDS transport/discovery XML of the cyclonedds participants (endpoint "
+                   "QoS comes from profiles_file); $CYCLONEDDS_URI, when set, is applied after it "
+                   "and wins; paths resolve as profiles_file"});
   a.Field("participant_profile", s.participant_profile,
           {.help = "participant profile name in profiles_file"});
   a.Field("liveness_timeout_s", s.liveness_timeout_s,
@@ -140,6 +152,7 @@ struct ProcessConfig {
   SchedPolicy sched = SchedPolicy::kAuto;
   int priority = 0;
   int nice = 0;
+  ProcessVendor vendor = ProcessVendor::kDefault;
 
   bool operator==(const ProcessConfig&) const = default;
 };
@@ -181,6 +194,9 @@ void Visit(Archive& a, ProcessConfig& s) {
                    "by role, 60 for the plant and 55 for the controller, did no better)"});
   a.Field("nice", s.nice,
           {.min = -20, .max = 19, .help = "nice value of other and batch processes"});
+  a.Field("vendor", s.vendor,
+          {.help = "DDS implementation of this process (uvms nodes and tools): default = "
+                   "dds.vendor; the vendors interoperate on one domain"});
 }
 
 /// The policy, priority and nice value a process runs with once `auto` and 0 are resolved.

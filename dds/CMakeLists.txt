@@ -1,9 +1,10 @@
-# uvms_dds: the vendor-neutral typed DDS layer (Fast DDS backend in this build), signal
-# handling shared by every node, and the uvms-topic tool.
-add_library(uvms_dds STATIC fastdds_backend.cpp signals.cpp profiles.cpp)
+# uvms_dds: the vendor-neutral typed DDS layer with its Fast DDS and Cyclone DDS backends,
+# signal handling shared by every node, and the uvms-topic tool.
+add_library(uvms_dds STATIC endpoint.cpp fastdds_backend.cpp cyclone_backend.cpp signals.cpp
+                            profiles.cpp)
 target_include_directories(uvms_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(uvms_dds PRIVATE UVMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(uvms_dds PUBLIC uvms_msgs Threads::Threads)
+target_link_libraries(uvms_dds PUBLIC uvms_msgs Threads::Threads PRIVATE uvms_msgs_cyclone)
 uvms_target_defaults(uvms_dds)
 
 add_executable(uvms-topic tools/uvms_topic.cpp)

@@ -28,7 +28,11 @@
 #include <sstream>
 #include <vector>
 
-#include "dds/endpoint.hpp"
+#include <fastrtps/attributes/PublisherAttributes.h>
+#include <fastrtps/attributes/SubscriberAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include "dds/backend.hpp"
 #include "uvmsPubSubTypes.h"
 
 namespace fdds = eprosima::fastdds::dds;
@@ -70,52 +74,6 @@ void load_profiles_once(const std::filesystem::path& file) {
                    "' (malformed XML or unknown element; Fast DDS logged the details)");
   }
   loaded.insert(key);
-}
-
-// Shared wake-up machinery of readers and writers: a generation counter under a mutex.
-class Waitable {
- public:
-  explicit Waitable(const std::atomic<bool>& shutdown) : shutdown_(shutdown) {}
-  void notify() {
-    {
-      std::lock_guard lk(m_);
-      ++generation_;
-    }
-    cv_.notify_all();
-  }
-  std::uint64_t generation() {
-    std::lock_guard lk(m_);
-    return generation_;
-  }
-  // Waits until the generation moves past `seen`, shutdown, or the deadline.
-  WaitResult wait_past(std::uint64_t seen, std::chrono::steady_clock::time_point deadline) {
-    std::unique_lock lk(m_);
-    const bool woke =
-        cv_.wait_until(lk, deadline, [&] { return generation_ != seen || shutdown_; });
-    if (shutdown_) return WaitResult::kShutdown;
-    return woke ? WaitResult::kReady : WaitResult::kTimeout;
-  }
-
- private:
-  const std::atomic<bool>& shutdown_;
-  std::mutex m_;
-  std::condition_variable cv_;
-  std::uint64_t generation_ = 0;
-};
-
-// Waits for pred() with the waitable's notifications as wake-ups.
-template <class Pred>
-WaitResult wait_for(Waitable& w, const std::atomic<bool>& shutdown,
-                    std::chrono::nanoseconds timeout, Pred pred) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  for (;;) {
-    if (shutdown) return WaitResult::kShutdown;
-    const auto seen = w.generation();
-    if (pred()) return WaitResult::kReady;
-    const auto r = w.wait_past(seen, deadline);
-    if (r == WaitResult::kShutdown) return r;
-    if (r == WaitResult::kTimeout) return pred() ? WaitResult::kReady : WaitResult::kTimeout;
-  }
 }
 
 }  // namespace
@@ -170,16 +128,9 @@ class DiscoveryTracker : public fdds::DomainParticipantListener {
   std::map<std::string, Endpoint> endpoints_;
 };
 
-class ParticipantImpl {
+class FastParticipant final : public ParticipantImpl {
  public:
-  explicit ParticipantImpl(const Participant::Options& o) : options_(o) {
-    if (o.vendor == Vendor::kCyclonedds) {
-      throw DdsError(
-          "dds.vendor: cyclonedds: this build has no Cyclone DDS backend yet; use fastdds");
-    }
-    if (o.domain < 0 || o.domain > 232) {
-      throw DdsError("DDS domain " + std::to_string(o.domain) + " is out of range [0, 232]");
-    }
+  explicit FastParticipant(const Participant::Options& o) : ParticipantImpl(o) {
     load_profiles_once(o.profiles_file);
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     fdds::DomainParticipantQos qos;
@@ -205,7 +156,7 @@ class ParticipantImpl {
     }
   }
 
-  ~ParticipantImpl() {
+  ~FastParticipant() override {
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
@@ -227,22 +178,15 @@ class ParticipantImpl {
     return t;
   }
 
-  void add(Waitable* w) {
-    std::lock_guard lk(m_);
-    waitables_.push_back(w);
-  }
-  void remove(Waitable* w) {
-    std::lock_guard lk(m_);
-    waitables_.erase(std::remove(waitables_.begin(), waitables_.end(), w), waitables_.end());
-  }
-  void shutdown() {
-    shutdown_ = true;
-    std::lock_guard lk(m_);
-    for (auto* w : waitables_) w->notify();
+  WriterImpl* make_writer(const TopicKey& key, std::string_view profile,
+                          const EndpointOptions& options) override;
+  ReaderImpl* make_reader(const TopicKey& key, std::string_view profile,
+                          std::function<void(ReaderImpl&)> on_data,
+                          const EndpointOptions& options) override;
+  std::vector<Participant::DiscoveredTopic> discovered_topics() const override {
+    return tracker_ ? tracker_->topics() : std::vector<Participant::DiscoveredTopic>{};
   }
 
-  const Participant::Options options_;
-  std::atomic<bool> shutdown_{false};
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -251,12 +195,11 @@ class ParticipantImpl {
  private:
   std::mutex m_;
   std::map<std::string, fdds::Topic*> topics_;
-  std::vector<Waitable*> waitables_;
 };
 
-class WriterImpl : public fdds::DataWriterListener {
+class FastWriter final : public WriterImpl, public fdds::DataWriterListener {
  public:
-  WriterImpl(ParticipantImpl& p, const TopicKey& key, std::string_view profile,
+  FastWriter(FastParticipant& p, const TopicKey& key, std::string_view profile,
              const EndpointOptions& options)
       : p_(p), waitable_(p.shutdown_) {
     auto* t = p.topic(key);
@@ -266,6 +209,8 @@ class WriterImpl : public fdds::DataWriterListener {
       throw DdsError("DDS data_writer profile '" + prof + "' not found");
     }
     if (options.deadline.count() > 0) qos.deadline().period = to_duration(options.deadline);
+    // XCDR1 on both vendors: what fastcdr 1.0 and Cyclone's XCDR1 writers speak.
+    qos.representation().m_value = {fdds::XCDR_DATA_REPRESENTATION};
     writer_ = p.publisher_->create_datawriter(
         t, qos, this,
         fdds::StatusMask::publication_matched() << fdds::StatusMask::offered_deadline_missed());
@@ -275,10 +220,20 @@ class WriterImpl : public fdds::DataWriterListener {
     }
     p.add(&waitable_);
   }
-  ~WriterImpl() override {
+  ~FastWriter() override {
     p_.remove(&waitable_);
     p_.publisher_->delete_datawriter(writer_);
   }
+
+  bool write(const void* sample) override { return writer_->write(const_cast<void*>(sample)); }
+  std::size_t matched() const override { return matched_; }
+  WaitResult wait_matched(std::size_t n, std::chrono::nanoseconds timeout) override {
+    return wait_for(waitable_, p_.shutdown_, timeout, [&] { return matched_ >= n; });
+  }
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
+    return writer_->wait_for_acknowledgments(to_duration(timeout)) == ReturnCode_t::RETCODE_OK;
+  }
+  std::uint64_t deadline_missed() const override { return deadline_missed_; }
 
   void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
     matched_ = static_cast<std::size_t>(std::max(0, s.current_count));
@@ -289,16 +244,16 @@ class WriterImpl : public fdds::DataWriterListener {
     deadline_missed_ = static_cast<std::uint64_t>(s.total_count);
   }
 
-  ParticipantImpl& p_;
+  FastParticipant& p_;
   Waitable waitable_;
   fdds::DataWriter* writer_ = nullptr;
   std::atomic<std::size_t> matched_{0};
   std::atomic<std::uint64_t> deadline_missed_{0};
 };
 
-class ReaderImpl : public fdds::DataReaderListener {
+class FastReader final : public ReaderImpl, public fdds::DataReaderListener {
  public:
-  ReaderImpl(ParticipantImpl& p, const TopicKey& key, std::string_view profile,
+  FastReader(FastParticipant& p, const TopicKey& key, std::string_view profile,
              std::function<void(ReaderImpl&)> on_data, const EndpointOptions& options)
       : p_(p), waitable_(p.shutdown_), on_data_(std::move(on_data)) {
     auto* t = p.topic(key);
@@ -308,6 +263,7 @@ class ReaderImpl : public fdds::DataReaderListener {
       throw DdsError("DDS data_reader profile '" + prof + "' not found");
     }
     if (options.deadline.count() > 0) qos.deadline().period = to_duration(options.deadline);
+    qos.type_consistency().representation.m_value = {fdds::XCDR_DATA_REPRESENTATION};
     const auto mask = fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
                                                          << fdds::StatusMask::sample_lost()
                                                          << fdds::StatusMask::requested_deadline_missed();
@@ -319,10 +275,40 @@ class ReaderImpl : public fdds::DataReaderListener {
     reader_.store(r);
     p.add(&waitable_);
   }
-  ~ReaderImpl() override {
+  ~FastReader() override {
     p_.remove(&waitable_);
     p_.subscriber_->delete_datareader(reader());
   }
+
+  bool take_next(void* sample) override {
+    while (reader()->take_next_sample(sample, &info_) == ReturnCode_t::RETCODE_OK) {
+      if (info_.valid_data) return true;  // skip dispose/unregister notifications
+    }
+    return false;
+  }
+  bool take_next(void* sample, SampleMeta& meta) override {
+    if (!take_next(sample)) return false;
+    const auto& id = info_.sample_identity;
+    std::copy(std::begin(id.writer_guid().guidPrefix.value),
+              std::end(id.writer_guid().guidPrefix.value), meta.writer.begin());
+    std::copy(std::begin(id.writer_guid().entityId.value),
+              std::end(id.writer_guid().entityId.value), meta.writer.begin() + 12);
+    meta.sequence = id.sequence_number().to64long();
+    meta.source_ns = info_.source_timestamp.to_ns();
+    meta.reception_ns = info_.reception_timestamp.to_ns();
+    return true;
+  }
+  std::uint64_t unread() override { return reader()->get_unread_count(); }
+  WaitResult wait_data(std::chrono::nanoseconds timeout) override {
+    return wait_for(waitable_, p_.shutdown_, timeout,
+                    [&] { return reader()->get_unread_count() > 0; });
+  }
+  std::size_t matched() const override { return matched_; }
+  WaitResult wait_matched(std::size_t n, std::chrono::nanoseconds timeout) override {
+    return wait_for(waitable_, p_.shutdown_, timeout, [&] { return matched_ >= n; });
+  }
+  std::uint64_t lost() const override { return lost_; }
+  std::uint64_t deadline_missed() const override { return deadline_missed_; }
 
   void on_data_available(fdds::DataReader* r) override {
     // A sample can arrive before create_datareader has returned: take through the listener's
@@ -347,7 +333,7 @@ class ReaderImpl : public fdds::DataReaderListener {
     deadline_missed_ = static_cast<std::uint64_t>(s.total_count);
   }
 
-  ParticipantImpl& p_;
+  FastParticipant& p_;
   Waitable waitable_;
   void dispatch() {
     std::lock_guard lk(dispatch_m_);
@@ -363,46 +349,18 @@ class ReaderImpl : public fdds::DataReaderListener {
   fdds::SampleInfo info_;
 };
 
-WriterImpl* make_writer(Participant& p, const TopicKey& key, std::string_view profile,
-                        const EndpointOptions& options) {
-  return new WriterImpl(p.impl(), key, profile, options);
+WriterImpl* FastParticipant::make_writer(const TopicKey& key, std::string_view profile,
+                                         const EndpointOptions& options) {
+  return new FastWriter(*this, key, profile, options);
 }
-std::uint64_t deadline_missed(const WriterImpl& w) { return w.deadline_missed_; }
-void destroy(WriterImpl* w) { delete w; }
-bool write(WriterImpl& w, const void* sample) {
-  return w.writer_->write(const_cast<void*>(sample));
-}
-std::size_t matched(const WriterImpl& w) { return w.matched_; }
-WaitResult wait_matched(WriterImpl& w, std::size_t n, std::chrono::nanoseconds timeout) {
-  return wait_for(w.waitable_, w.p_.shutdown_, timeout, [&] { return w.matched_ >= n; });
-}
-bool wait_acknowledged(WriterImpl& w, std::chrono::nanoseconds timeout) {
-  return w.writer_->wait_for_acknowledgments(to_duration(timeout)) == ReturnCode_t::RETCODE_OK;
+ReaderImpl* FastParticipant::make_reader(const TopicKey& key, std::string_view profile,
+                                         std::function<void(ReaderImpl&)> on_data,
+                                         const EndpointOptions& options) {
+  return new FastReader(*this, key, profile, std::move(on_data), options);
 }
 
-ReaderImpl* make_reader(Participant& p, const TopicKey& key, std::string_view profile,
-                        std::function<void(ReaderImpl&)> on_data, const EndpointOptions& options) {
-  return new ReaderImpl(p.impl(), key, profile, std::move(on_data), options);
-}
-std::uint64_t deadline_missed(const ReaderImpl& r) { return r.deadline_missed_; }
-void destroy(ReaderImpl* r) { delete r; }
-bool take_next(ReaderImpl& r, void* sample) {
-  while (r.reader()->take_next_sample(sample, &r.info_) == ReturnCode_t::RETCODE_OK) {
-    if (r.info_.valid_data) return true;  // skip dispose/unregister notifications
-  }
-  return false;
-}
-bool take_next(ReaderImpl& r, void* sample, SampleMeta& meta) {
-  if (!take_next(r, sample)) return false;
-  const auto& id = r.info_.sample_identity;
-  std::copy(std::begin(id.writer_guid().guidPrefix.value),
-            std::end(id.writer_guid().guidPrefix.value), meta.writer.begin());
-  std::copy(std::begin(id.writer_guid().entityId.value), std::end(id.writer_guid().entityId.value),
-            meta.writer.begin() + 12);
-  meta.sequence = id.sequence_number().to64long();
-  meta.source_ns = r.info_.source_timestamp.to_ns();
-  meta.reception_ns = r.info_.reception_timestamp.to_ns();
-  return true;
+std::unique_ptr<ParticipantImpl> make_fastdds_participant(const Participant::Options& o) {
+  return std::make_unique<FastParticipant>(o);
 }
 
 namespace {
@@ -439,28 +397,46 @@ bool deserialize(TypeFactory type, const std::uint8_t* data, std::size_t size, v
   }
 }
 
-std::uint64_t unread(ReaderImpl& r) { return r.reader()->get_unread_count(); }
-WaitResult wait_data(ReaderImpl& r, std::chrono::nanoseconds timeout) {
-  return wait_for(r.waitable_, r.p_.shutdown_, timeout,
-                  [&] { return r.reader()->get_unread_count() > 0; });
+std::chrono::nanoseconds to_ns(const eprosima::fastrtps::Duration_t& d) {
+  if (d == eprosima::fastrtps::c_TimeInfinite) return std::chrono::nanoseconds(0);
+  return std::chrono::seconds(d.seconds) + std::chrono::nanoseconds(d.nanosec);
 }
-std::size_t matched(const ReaderImpl& r) { return r.matched_; }
-WaitResult wait_matched(ReaderImpl& r, std::size_t n, std::chrono::nanoseconds timeout) {
-  return wait_for(r.waitable_, r.p_.shutdown_, timeout, [&] { return r.matched_ >= n; });
+
+EndpointQos read_endpoint_qos(const std::filesystem::path& file, std::string_view profile,
+                              bool writer) {
+  load_profiles_once(file);
+  namespace xml = eprosima::fastrtps::xmlparser;
+  const std::string prof(profile);
+  EndpointQos q;
+  auto fill = [&](const auto& topic, const auto& qos) {
+    q.reliable = qos.m_reliability.kind == eprosima::fastrtps::RELIABLE_RELIABILITY_QOS;
+    q.max_blocking = to_ns(qos.m_reliability.max_blocking_time);
+    q.transient_local = qos.m_durability.kind != eprosima::fastrtps::VOLATILE_DURABILITY_QOS;
+    q.keep_all = topic.historyQos.kind == eprosima::fastrtps::KEEP_ALL_HISTORY_QOS;
+    q.depth = topic.historyQos.depth;
+    const auto& rl = topic.resourceLimitsQos;
+    auto limit = [](std::int32_t v) { return v <= 0 ? -1 : static_cast<int>(v); };
+    q.max_samples = limit(rl.max_samples);
+    q.max_instances = limit(rl.max_instances);
+    q.max_samples_per_instance = limit(rl.max_samples_per_instance);
+    q.deadline = to_ns(qos.m_deadline.period);
+  };
+  if (writer) {
+    eprosima::fastrtps::PublisherAttributes a;
+    if (xml::XMLProfileManager::fillPublisherAttributes(prof, a, false) != xml::XMLP_ret::XML_OK) {
+      throw DdsError("DDS data_writer profile '" + prof + "' not found in '" + file.string() + "'");
+    }
+    fill(a.topic, a.qos);
+  } else {
+    eprosima::fastrtps::SubscriberAttributes a;
+    if (xml::XMLProfileManager::fillSubscriberAttributes(prof, a, false) != xml::XMLP_ret::XML_OK) {
+      throw DdsError("DDS data_reader profile '" + prof + "' not found in '" + file.string() + "'");
+    }
+    fill(a.topic, a.qos);
+  }
+  return q;
 }
-std::uint64_t lost(const ReaderImpl& r) { return r.lost_; }
 
 }  // namespace detail
-
-Participant::Participant(const Options& options)
-    : impl_(std::make_unique<detail::ParticipantImpl>(options)) {}
-Participant::~Participant() = default;
-void Participant::shutdown() { impl_->shutdown(); }
-bool Participant::is_shutdown() const { return impl_->shutdown_; }
-int Participant::domain() const { return impl_->options_.domain; }
-const Participant::Options& Participant::options() const { return impl_->options_; }
-std::vector<Participant::DiscoveredTopic> Participant::discovered_topics() const {
-  return impl_->tracker_ ? impl_->tracker_->topics() : std::vector<DiscoveredTopic>{};
-}
 
 }  // namespace uvms::dds

@@ -1,7 +1,9 @@
 #pragma once
-// Vendor-neutral typed DDS layer (DESIGN.md section 2). Nodes talk to topics through
-// Participant, Writer<T> and Reader<T>; no DDS vendor header appears here. QoS comes from the
-// XML profiles named by each topic (deploy/qos/fastdds_profiles.xml), never from code.
+// Vendor-neutral typed DDS layer (DESIGN.md sections 2 and 10.4). Nodes talk to topics through
+// Participant, Writer<T> and Reader<T>; no DDS vendor header appears here. Each participant
+// runs on Fast DDS or Cyclone DDS (Options::vendor); the two interoperate on one domain. QoS
+// comes from the profiles named by each topic (deploy/qos/fastdds_profiles.xml, read by both
+// backends), never from code; transport and discovery from each vendor's own file.
 
 #include <chrono>
 #include <cstdint>
@@ -32,8 +34,11 @@ class Participant {
   struct Options {
     int domain = 0;                        ///< DDS domain id, [0, 232]
     Vendor vendor = Vendor::kFastdds;
-    std::filesystem::path profiles_file;   ///< QoS/transport XML (required)
-    std::string profile = "uvms_participant";
+    std::filesystem::path profiles_file{};  ///< QoS profiles (+ Fast DDS transport) XML, required
+    /// Cyclone DDS only: its transport and discovery XML (deploy/qos/cyclonedds.xml), passed
+    /// to dds_create_domain, followed by $CYCLONEDDS_URI when that is set (later wins).
+    std::filesystem::path cyclone_config_file{};
+    std::string profile = "uvms_participant";  ///< Fast DDS participant profile
     std::string name = "uvms";             ///< participant name, shown in discovery
     bool track_discovery = false;          ///< remember remote endpoints (tools)
   };

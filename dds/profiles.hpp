@@ -1,11 +1,28 @@
 #pragma once
+// Defaults of the tools run without a scenario (uvms-topic, uvms-bag play, tests).
 
 #include <filesystem>
+#include <optional>
+#include <string_view>
+
+#include "dds/participant.hpp"
 
 namespace uvms::dds {
 
 /// The QoS profile file for tools run without a scenario: $UVMS_PROFILES_FILE, else the
 /// installed copy beside the executable (bin/../share/uvms/qos/), else the source tree's.
 std::filesystem::path default_profiles_file();
+
+/// The Cyclone DDS configuration of tools run without a scenario: $UVMS_CYCLONE_CONFIG_FILE,
+/// else cyclonedds.xml beside the default profiles file.
+std::filesystem::path default_cyclone_config_file();
+
+/// "fastdds" or "cyclonedds"; nullopt for anything else.
+std::optional<Vendor> parse_vendor(std::string_view name);
+std::string_view vendor_name(Vendor v);
+
+/// The vendor of tools run without a scenario: $UVMS_DDS_VENDOR when set (a bad value throws
+/// DdsError), else Fast DDS.
+Vendor default_vendor();
 
 }  // namespace uvms::dds

@@ -1,7 +1,7 @@
 # Message types, generated at build time from uvms.idl (never committed):
 #  - uvms_msgs:          Fast DDS C++ types + TopicDataTypes (fastddsgen) + field visitors
-#  - uvms_msgs_cyclone:  Cyclone DDS C types (idlc), compiled so the IDL stays valid for the
-#                        Cyclone backend of a later issue.
+#  - uvms_msgs_cyclone:  Cyclone DDS C types and descriptors (idlc) for the dds/ Cyclone backend,
+#                        which converts member by member (uvms_cyclone.hpp, gen_fields.py)
 set(UVMS_IDL ${CMAKE_CURRENT_SOURCE_DIR}/uvms.idl)
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen/uvms_msgs)
 
@@ -17,13 +17,13 @@ add_custom_command(
   VERBATIM)
 
 add_custom_command(
-  OUTPUT ${gen_dir}/uvms_fields.hpp
+  OUTPUT ${gen_dir}/uvms_fields.hpp ${gen_dir}/uvms_cyclone.hpp
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/gen_fields.py ${UVMS_IDL} ${gen_dir}
   DEPENDS ${UVMS_IDL} ${CMAKE_CURRENT_SOURCE_DIR}/gen_fields.py
-  COMMENT "field visitors from uvms.idl"
+  COMMENT "field visitors and Cyclone converters from uvms.idl"
   VERBATIM)
 
-add_library(uvms_msgs STATIC ${fastdds_out} ${gen_dir}/uvms_fields.hpp)
+add_library(uvms_msgs STATIC ${fastdds_out} ${gen_dir}/uvms_fields.hpp ${gen_dir}/uvms_cyclone.hpp)
 # Generated headers are SYSTEM so the project's warning flags do not apply to them.
 target_include_directories(uvms_msgs SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen
                                                    ${gen_dir})
@@ -41,5 +41,10 @@ add_custom_command(
   COMMENT "idlc uvms.idl"
   VERBATIM)
 add_library(uvms_msgs_cyclone STATIC ${cyclone_dir}/uvms.c)
-target_include_directories(uvms_msgs_cyclone SYSTEM PUBLIC ${cyclone_dir})
+# Only uvms.c sees the folder itself; C++ includes "cyclone/uvms.h" (the fastddsgen header is
+# also uvms.h).
+target_include_directories(uvms_msgs_cyclone PRIVATE ${cyclone_dir})
+target_include_directories(uvms_msgs_cyclone SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 target_link_libraries(uvms_msgs_cyclone PUBLIC CycloneDDS::ddsc)
+set_target_properties(uvms_msgs_cyclone PROPERTIES POSITION_INDEPENDENT_CODE ON)
+

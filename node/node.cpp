@@ -90,8 +90,9 @@ NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario
   o.vendor = to_vendor(scenario_.dds.vendor);
   o.profile = scenario_.dds.participant_profile;
   o.name = args_.name;
-  if (o.vendor == Vendor::kFastdds) {
-    o.profiles_file = config::resolve_data_path(scenario_, scenario_.dds.profiles_file);
+  o.profiles_file = config::resolve_data_path(scenario_, scenario_.dds.profiles_file);
+  if (o.vendor == Vendor::kCyclonedds) {
+    o.cyclone_config_file = config::resolve_data_path(scenario_, scenario_.dds.cyclone_config_file);
   }
   participant_ = std::make_unique<Participant>(o);
   health_ = std::make_unique<HealthPublisher>(*participant_, scenario_.vehicle, args_.name,

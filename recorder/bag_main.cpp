@@ -30,6 +30,8 @@ struct Options {
   bool loop = false;
   std::optional<int> domain;
   std::string profiles;
+  std::string vendor;  // empty: ud::default_vendor()
+  std::string cyclone_config;
 };
 
 // --domain, else $UVMS_DOMAIN, else 0 (as uvms-topic).
@@ -90,6 +92,9 @@ int run_play(const Options& o) {
   po.domain = resolve_domain(o.domain);
   po.profiles_file =
       o.profiles.empty() ? ud::default_profiles_file() : std::filesystem::path(o.profiles);
+  po.vendor = o.vendor.empty() ? ud::default_vendor() : *ud::parse_vendor(o.vendor);
+  po.cyclone_config_file = o.cyclone_config.empty() ? ud::default_cyclone_config_file()
+                                                    : std::filesystem::path(o.cyclone_config);
   po.progress = &std::cout;
   ub::StopToken stop;
   ud::ShutdownSignals signals([&](int) { stop.request(); });
@@ -174,6 +179,11 @@ int main(int argc, char** argv) {
   ply->add_option("--domain", o.domain, "DDS domain (default: $UVMS_DOMAIN, else 0)")
       ->check(CLI::Range(0, 232));
   ply->add_option("--profiles", o.profiles, "QoS profile XML (default: the installed one)");
+  ply->add_option("--vendor", o.vendor,
+                  "DDS implementation (default: $UVMS_DDS_VENDOR, else fastdds)")
+      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  ply->add_option("--cyclone-config", o.cyclone_config,
+                  "Cyclone DDS XML (default: cyclonedds.xml beside the profiles)");
 
   auto* plt = app.add_subcommand("plot",
                                  "export the CSVs into DIR/csv and render the plots "

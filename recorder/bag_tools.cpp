@@ -169,13 +169,18 @@ BagSummary summarize(const BagReader& bag) {
     for (std::size_t wi = 0; wi < t.writers.size(); ++wi) {
       auto& v = seqs[ti][wi];
       WriterSummary& w = t.writers[wi];
+      w.count = v.size();
+      // Sequence number 0: the recording vendor does not expose it (Cyclone DDS); such rows
+      // count, but have no gaps or duplicates to check.
+      v.erase(std::remove(v.begin(), v.end(), std::uint64_t{0}), v.end());
       std::sort(v.begin(), v.end());
       const auto distinct = static_cast<std::uint64_t>(std::unique(v.begin(), v.end()) - v.begin());
-      w.count = v.size();
-      w.first_seq = v.front();
-      w.last_seq = v[distinct - 1];
-      w.gaps = (w.last_seq - w.first_seq + 1) - distinct;
-      w.duplicates = w.count - distinct;
+      if (distinct > 0) {
+        w.first_seq = v.front();
+        w.last_seq = v[distinct - 1];
+        w.gaps = (w.last_seq - w.first_seq + 1) - distinct;
+        w.duplicates = v.size() - distinct;
+      }
       t.gaps += w.gaps;
       t.duplicates += w.duplicates;
     }
@@ -710,8 +715,11 @@ PlayResult play(const BagReader& bag, const PlayOptions& o, const StopToken& sto
   if (!(o.rate >= 0)) throw InputError("--rate " + std::to_string(o.rate) + ": must be >= 0");
   PlayResult result;
   const auto names = select_topics(bag, o.topics);
-  dds::Participant participant(
-      {.domain = o.domain, .profiles_file = o.profiles_file, .name = "uvms-bag play"});
+  dds::Participant participant({.domain = o.domain,
+                                .vendor = o.vendor,
+                                .profiles_file = o.profiles_file,
+                                .cyclone_config_file = o.cyclone_config_file,
+                                .name = "uvms-bag play"});
   std::map<std::int64_t, std::unique_ptr<TopicPlayer>> players;
   for (const auto& name : names) {
     const TopicInfo& t = bag.topic(name);

@@ -20,6 +20,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dds/participant.hpp"
 #include "recorder/bag.hpp"
 
 namespace uvms::bag {
@@ -149,7 +150,9 @@ struct PlayOptions {
   bool loop = false;
   double wait_readers_s = 3.0;  ///< before starting, wait this long for readers on every topic
   int domain = 0;
+  dds::Vendor vendor = dds::Vendor::kFastdds;
   std::filesystem::path profiles_file;
+  std::filesystem::path cyclone_config_file{};  ///< vendor cyclonedds
   std::ostream* progress = nullptr;  ///< progress lines, if set
   double progress_every_s = 5.0;
   std::uint64_t ack_every = 256;  ///< --rate 0: wait for acknowledgements every N samples

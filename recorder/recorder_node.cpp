@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "dds/endpoint.hpp"
+#include "dds/profiles.hpp"
 #include "node/node.hpp"
 #include "recorder/bag.hpp"
 
@@ -75,7 +76,11 @@ class TypedChannel : public Channel {
       bag.append(topic_id_, meta_.writer, meta_.sequence, meta_.source_ns, meta_.reception_ns,
                  buf_.data(), buf_.size());
       auto [it, fresh] = last_seq_.try_emplace(meta_.writer, meta_.sequence);
-      if (fresh) {
+      if (meta_.sequence == 0) {
+        // The vendor exposes no sequence numbers (Cyclone DDS): no gaps to count; the
+        // recording check compares against every writer's own count instead.
+        if (fresh) ++stats.writers;
+      } else if (fresh) {
         ++stats.writers;
         // A writer's first sequence number is 1: what it wrote before we matched it is lost
         // to the recording too (for the latched topics, superseded in its history).
@@ -121,7 +126,7 @@ int run(un::NodeRuntime& rt) {
   bag.set_meta("scenario", read_text(rt.args().scenario));
   bag.set_meta("scenario_file", rt.args().scenario.string());
   bag.set_meta("domain", std::to_string(rt.domain()));
-  bag.set_meta("vendor", "fastdds");
+  bag.set_meta("vendor", std::string(ud::vendor_name(rt.participant().options().vendor)));
   bag.set_meta("flush_ms", std::to_string(s.recorder.flush_ms));
 
   std::vector<std::unique_ptr<Channel>> channels;

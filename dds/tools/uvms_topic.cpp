@@ -26,6 +26,8 @@ namespace {
 struct Options {
   std::optional<int> domain;
   std::string profiles;
+  std::string vendor;  // empty: ud::default_vendor()
+  std::string cyclone_config;
   std::string topic;
   long count = 0;        // 0 = until Ctrl-C
   double window_s = 1.0;
@@ -49,8 +51,12 @@ int resolve_domain(const std::optional<int>& cli) {
 
 ud::Participant::Options participant_options(const Options& o, bool track) {
   return {.domain = resolve_domain(o.domain),
+          .vendor = o.vendor.empty() ? ud::default_vendor() : *ud::parse_vendor(o.vendor),
           .profiles_file = o.profiles.empty() ? ud::default_profiles_file()
                                               : std::filesystem::path(o.profiles),
+          .cyclone_config_file = o.cyclone_config.empty()
+                                     ? ud::default_cyclone_config_file()
+                                     : std::filesystem::path(o.cyclone_config),
           .name = "uvms-topic",
           .track_discovery = track};
 }
@@ -213,6 +219,11 @@ int main(int argc, char** argv) {
     sub->add_option("--domain", o.domain, "DDS domain (default: $UVMS_DOMAIN, else 0)")
         ->check(CLI::Range(0, 232));
     sub->add_option("--profiles", o.profiles, "QoS profile XML (default: the installed one)");
+    sub->add_option("--vendor", o.vendor,
+                    "DDS implementation (default: $UVMS_DDS_VENDOR, else fastdds)")
+        ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+    sub->add_option("--cyclone-config", o.cyclone_config,
+                    "Cyclone DDS XML (default: cyclonedds.xml beside the profiles)");
   };
   auto* list = app.add_subcommand("list", "topics seen on the domain, with writer/reader counts");
   add_common(list);

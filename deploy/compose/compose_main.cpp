@@ -93,13 +93,21 @@ uc::Scenario expand_optimizers(uc::Scenario s) {
 // Checks that need the file system: executables and the profiles file. Empty if fine.
 std::vector<std::string> check_environment(const uc::Scenario& s) {
   std::vector<std::string> errors;
-  if (s.dds.vendor == uc::DdsVendor::kCyclonedds) {
-    errors.push_back("dds.vendor: cyclonedds: this build has no Cyclone DDS backend yet; use fastdds");
-  } else {
+  try {
+    uc::resolve_data_path(s, s.dds.profiles_file);
+  } catch (const std::exception& e) {
+    errors.push_back(std::string("dds.profiles_file: ") + e.what());
+  }
+  const bool any_cyclone =
+      s.dds.vendor == uc::DdsVendor::kCyclonedds ||
+      std::any_of(s.processes.begin(), s.processes.end(), [](const uc::ProcessConfig& p) {
+        return p.vendor == uc::ProcessVendor::kCyclonedds;
+      });
+  if (any_cyclone) {
     try {
-      uc::resolve_data_path(s, s.dds.profiles_file);
+      uc::resolve_data_path(s, s.dds.cyclone_config_file);
     } catch (const std::exception& e) {
-      errors.push_back(std::string("dds.profiles_file: ") + e.what());
+      errors.push_back(std::string("dds.cyclone_config_file: ") + e.what());
     }
   }
   for (std::size_t i = 0; i < s.processes.size(); ++i) {
@@ -159,10 +167,14 @@ class Run {
       write_summary("empty");
       return kExitOk;
     }
-    ud::Participant participant({.domain = s_.dds.domain,
-                                 .profiles_file = s_.dds.profiles_file,
-                                 .profile = s_.dds.participant_profile,
-                                 .name = "uvms-compose"});
+    ud::Participant participant(
+        {.domain = s_.dds.domain,
+         .vendor = s_.dds.vendor == uc::DdsVendor::kCyclonedds ? ud::Vendor::kCyclonedds
+                                                                : ud::Vendor::kFastdds,
+         .profiles_file = s_.dds.profiles_file,
+         .cyclone_config_file = s_.dds.cyclone_config_file,
+         .profile = s_.dds.participant_profile,
+         .name = "uvms-compose"});
     ud::Reader<uvms::Health> health(participant, ud::topics::kHealth,
                                     ud::topics::kHealth.reader_all_profile);
     health_ = &health;
@@ -225,6 +237,10 @@ class Run {
     // Every child gets this file: absolute paths, the domain in force, nothing left implicit.
     s_.dds.domain = uc::resolve_domain(o_.domain, s_);
     s_.dds.profiles_file = uc::resolve_data_path(s_, s_.dds.profiles_file).string();
+    try {  // needed only by Cyclone participants (checked by validate when there are any)
+      s_.dds.cyclone_config_file = uc::resolve_data_path(s_, s_.dds.cyclone_config_file).string();
+    } catch (const uc::ConfigError&) {
+    }
     // The model file and the nominal model's factors, drawn once here so every process uses
     // the same ones. A scenario whose file cannot be found still runs (its processes may not
     // need the model; those that do fail on the same lookup); a broken file stops the run.
@@ -256,6 +272,10 @@ class Run {
                             (out_ / "metrics" / (p.name + ".json")).string(), std::string("--name"),
                             p.name}) {
         c.argv.push_back(a);
+      }
+      if (p.vendor != uc::ProcessVendor::kDefault) {
+        c.argv.push_back("--set");
+        c.argv.push_back("dds.vendor=" + std::string(uc::enum_name(p.vendor)));
       }
       c.log = out_ / "logs" / (p.name + ".log");
       fs::remove(out_ / "metrics" / (p.name + ".json"));

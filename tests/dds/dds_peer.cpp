@@ -1,4 +1,5 @@
-// Test peer for the dds/ integration tests, run as a separate process.
+// Test peer for the dds/ integration tests, run as a separate process, on the vendor
+// $UVMS_DDS_VENDOR (default fastdds) with the profiles and Cyclone config beside PROFILES.
 //   dds_peer echo   DOMAIN PROFILES IDLE_S   : republishes every catalogue topic X on echo/X
 //                                              until nothing arrived for IDLE_S seconds
 //   dds_peer stream DOMAIN PROFILES N RATE_HZ: publishes uvms/state seq 1..N at RATE_HZ
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "dds/endpoint.hpp"
+#include "dds/profiles.hpp"
 
 using namespace std::chrono_literals;
 namespace ud = uvms::dds;
@@ -88,7 +90,12 @@ int main(int argc, char** argv) {
   }
   try {
     const std::string mode = argv[1];
-    ud::Participant p({.domain = std::stoi(argv[2]), .profiles_file = argv[3], .name = "dds_peer"});
+    const std::filesystem::path profiles = argv[3];
+    ud::Participant p({.domain = std::stoi(argv[2]),
+                       .vendor = ud::default_vendor(),
+                       .profiles_file = profiles,
+                       .cyclone_config_file = profiles.parent_path() / "cyclonedds.xml",
+                       .name = "dds_peer"});
     if (mode == "echo") return run_echo(p, std::stod(argv[4]));
     if (mode == "stream" && argc >= 6) return run_stream(p, std::stol(argv[4]), std::stod(argv[5]));
     std::fprintf(stderr, "dds_peer: bad arguments\n");

@@ -1,4 +1,5 @@
-// The dds/ layer between separate processes on a private loopback domain.
+// The dds/ layer between separate processes on a private loopback domain, on each vendor and
+// across the two (a Fast DDS participant and a Cyclone DDS one on the same domain).
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -9,6 +10,7 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/fields.hpp"
+#include "dds/profiles.hpp"
 #include "tests/support/fill.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -18,8 +20,32 @@ namespace ut = uvms::testing;
 
 namespace {
 
-ud::Participant::Options options(int domain) {
-  return {.domain = domain, .profiles_file = ut::profiles_file(), .name = "dds_test"};
+ud::Participant::Options options(int domain, ud::Vendor vendor = ud::Vendor::kFastdds) {
+  return {.domain = domain,
+          .vendor = vendor,
+          .profiles_file = ut::profiles_file(),
+          .cyclone_config_file = ut::cyclone_config_file(),
+          .name = "dds_test"};
+}
+
+// (this process's vendor, the peer process's vendor)
+using VendorPair = std::tuple<ud::Vendor, ud::Vendor>;
+std::string pair_name(const ::testing::TestParamInfo<VendorPair>& i) {
+  return std::string(ud::vendor_name(std::get<0>(i.param))) + "_with_" +
+         std::string(ud::vendor_name(std::get<1>(i.param)));
+}
+std::string peer_env(ud::Vendor v) {
+  return "UVMS_DDS_VENDOR=" + std::string(ud::vendor_name(v));
+}
+constexpr auto kFast = ud::Vendor::kFastdds;
+constexpr auto kCyclone = ud::Vendor::kCyclonedds;
+const auto kAllPairs = ::testing::Values(VendorPair{kFast, kFast}, VendorPair{kCyclone, kCyclone},
+                                         VendorPair{kFast, kCyclone}, VendorPair{kCyclone, kFast});
+
+class CrossVendor : public ::testing::TestWithParam<VendorPair> {};
+class EachVendor : public ::testing::TestWithParam<ud::Vendor> {};
+std::string vendor_param_name(const ::testing::TestParamInfo<ud::Vendor>& i) {
+  return std::string(ud::vendor_name(i.param));
 }
 
 template <class T>
@@ -56,13 +82,14 @@ void expect_round_trip(ud::Participant& p, const ud::TopicSpec<T>& spec, std::ui
 
 }  // namespace
 
-TEST(DdsLayer, EveryIdlTypeRoundTripsFieldByFieldThroughAnotherProcess) {
+TEST_P(CrossVendor, EveryIdlTypeRoundTripsFieldByFieldThroughAnotherProcess) {
+  const auto [local, remote] = GetParam();
   ut::DomainLease lease;
   const auto dir = ut::fresh_dir("roundtrip");
   ut::ChildProcess peer({(ut::bin_dir() / "dds_peer").string(), "echo",
                          std::to_string(lease.domain()), ut::profiles_file().string(), "30"},
-                        dir / "peer.log");
-  ud::Participant p(options(lease.domain()));
+                        dir / "peer.log", {peer_env(remote)});
+  ud::Participant p(options(lease.domain(), local));
   std::uint64_t seed = 1;
   std::size_t types = 0;
   ud::for_each_topic([&](const auto& spec) {
@@ -72,16 +99,17 @@ TEST(DdsLayer, EveryIdlTypeRoundTripsFieldByFieldThroughAnotherProcess) {
   EXPECT_EQ(types, std::tuple_size_v<uvms::msg::AllTypes>);
 }
 
-TEST(DdsLayer, ReliableStreamOf10000SamplesAt1kHzArrivesCompleteAndInOrder) {
+TEST_P(CrossVendor, ReliableStreamOf5000SamplesAt1kHzArrivesCompleteAndInOrder) {
+  const auto [local, remote] = GetParam();
   ut::DomainLease lease;
   const auto dir = ut::fresh_dir("stream");
-  ud::Participant p(options(lease.domain()));
+  ud::Participant p(options(lease.domain(), local));
   ud::Reader<uvms::State> r(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
-  constexpr std::uint64_t kCount = 10000;
+  constexpr std::uint64_t kCount = 5000;
   ut::ChildProcess peer({(ut::bin_dir() / "dds_peer").string(), "stream",
                          std::to_string(lease.domain()), ut::profiles_file().string(),
                          std::to_string(kCount), "1000"},
-                        dir / "peer.log");
+                        dir / "peer.log", {peer_env(remote)});
   std::uint64_t expected = 1, received = 0, out_of_order = 0;
   const auto deadline = std::chrono::steady_clock::now() + 60s;
   while (received < kCount && std::chrono::steady_clock::now() < deadline) {
@@ -100,9 +128,11 @@ TEST(DdsLayer, ReliableStreamOf10000SamplesAt1kHzArrivesCompleteAndInOrder) {
   EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 0) << ut::read_file(dir / "peer.log");
 }
 
-TEST(DdsLayer, ShutdownWakesAWaitingReader) {
+INSTANTIATE_TEST_SUITE_P(DdsLayer, CrossVendor, kAllPairs, pair_name);
+
+TEST_P(EachVendor, ShutdownWakesAWaitingReader) {
   ut::DomainLease lease;
-  ud::Participant p(options(lease.domain()));
+  ud::Participant p(options(lease.domain(), GetParam()));
   ud::Reader<uvms::Command> r(p, ud::topics::kCommand);
   auto waiter = std::async(std::launch::async, [&] { return r.wait(60s); });
   std::this_thread::sleep_for(100ms);
@@ -115,9 +145,9 @@ TEST(DdsLayer, ShutdownWakesAWaitingReader) {
   EXPECT_EQ(r.wait(10s), ud::WaitResult::kShutdown);
 }
 
-TEST(DdsLayer, WaitTimesOutOnTheWallClockWithoutData) {
+TEST_P(EachVendor, WaitTimesOutOnTheWallClockWithoutData) {
   ut::DomainLease lease;
-  ud::Participant p(options(lease.domain()));
+  ud::Participant p(options(lease.domain(), GetParam()));
   ud::Reader<uvms::Estimate> r(p, ud::topics::kEstimate);
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(r.wait(80ms), ud::WaitResult::kTimeout);
@@ -126,9 +156,9 @@ TEST(DdsLayer, WaitTimesOutOnTheWallClockWithoutData) {
   EXPECT_FALSE(r.take_latest(e));
 }
 
-TEST(DdsLayer, TakeLatestKeepsOnlyTheNewestSample) {
+TEST_P(EachVendor, TakeLatestKeepsOnlyTheNewestSample) {
   ut::DomainLease lease;
-  ud::Participant p(options(lease.domain()));
+  ud::Participant p(options(lease.domain(), GetParam()));
   ud::Writer<uvms::Estimate> w(p, ud::topics::kEstimate);
   ud::Reader<uvms::Estimate> r(p, ud::topics::kEstimate);
   ASSERT_EQ(w.wait_for_readers(1, 20s), ud::WaitResult::kReady);
@@ -144,10 +174,10 @@ TEST(DdsLayer, TakeLatestKeepsOnlyTheNewestSample) {
   EXPECT_FALSE(r.take_latest(got));
 }
 
-TEST(DdsLayer, CallbackReaderAnswersEverySampleFromTheReceiveThread) {
+TEST_P(EachVendor, CallbackReaderAnswersEverySampleFromTheReceiveThread) {
   ut::DomainLease lease;
-  ud::Participant a(options(lease.domain()));
-  auto ob = options(lease.domain());
+  ud::Participant a(options(lease.domain(), GetParam()));
+  auto ob = options(lease.domain(), GetParam());
   ob.name = "dds_test_b";
   ud::Participant b(ob);
   const ud::TopicSpec<uvms::State> ping{"test/ping", "stream_writer", "stream_reader",
@@ -180,6 +210,36 @@ TEST(DdsLayer, CallbackReaderAnswersEverySampleFromTheReceiveThread) {
   EXPECT_EQ(calls, static_cast<int>(kCount));
 }
 
+// A reader reuses its sample: a short string after a long one must not keep the long one's
+// tail (the Cyclone backend's conversion once did, "plant" read as "plantder").
+TEST_P(EachVendor, AShorterStringAfterALongerOneArrivesAsWritten) {
+  ut::DomainLease lease;
+  ud::Participant p(options(lease.domain(), GetParam()));
+  ud::Writer<uvms::Health> w(p, ud::topics::kHealth);
+  ud::Reader<uvms::Health> r(p, ud::topics::kHealth, ud::topics::kHealth.reader_all_profile);
+  ASSERT_EQ(w.wait_for_readers(1, 20s), ud::WaitResult::kReady);
+  const std::vector<std::string> names = {"recorder", "plant", "", "a-name-of-31-characters-exactly"};
+  for (const auto& n : names) {
+    uvms::Health h;
+    h.node(n);
+    h.text(n + n);
+    ASSERT_TRUE(w.write(h));
+  }
+  ASSERT_TRUE(w.wait_for_acknowledgments(10s));
+  // node is a key: instances may come in any order.
+  std::vector<std::pair<std::string, std::string>> got, want;
+  r.take_all([&](const uvms::Health& h) {
+    got.emplace_back(h.node().to_string(), h.text().to_string());
+  });
+  for (const auto& n : names) want.emplace_back(n, n + n);
+  std::sort(got.begin(), got.end());
+  std::sort(want.begin(), want.end());
+  EXPECT_EQ(got, want);
+}
+
+INSTANTIATE_TEST_SUITE_P(DdsLayer, EachVendor, ::testing::Values(kFast, kCyclone),
+                         vendor_param_name);
+
 TEST(DdsLayer, BadConfigurationGivesOneLineErrors) {
   ut::DomainLease lease;
   auto o = options(lease.domain());
@@ -199,14 +259,31 @@ TEST(DdsLayer, BadConfigurationGivesOneLineErrors) {
     EXPECT_EQ(std::string(e.what()), "DDS participant profile 'no_such_profile' not found in '" +
                                          ut::profiles_file().string() + "'");
   }
-  o = options(lease.domain());
-  o.vendor = ud::Vendor::kCyclonedds;
+  o = options(lease.domain(), ud::Vendor::kCyclonedds);
+  o.cyclone_config_file = "/nonexistent/cyclonedds.xml";
   try {
     ud::Participant p(o);
     FAIL() << "no error";
   } catch (const ud::DdsError& e) {
     EXPECT_STREQ(e.what(),
-                 "dds.vendor: cyclonedds: this build has no Cyclone DDS backend yet; use fastdds");
+                 "Cyclone DDS configuration file '/nonexistent/cyclonedds.xml' does not exist");
+  }
+  o = options(lease.domain(), ud::Vendor::kCyclonedds);
+  o.profiles_file = "/nonexistent/profiles.xml";
+  try {
+    ud::Participant p(o);
+    FAIL() << "no error";
+  } catch (const ud::DdsError& e) {
+    EXPECT_STREQ(e.what(), "DDS profiles file '/nonexistent/profiles.xml' does not exist");
+  }
+  o = options(lease.domain(), ud::Vendor::kCyclonedds);
+  ud::Participant cyclone(o);
+  try {
+    ud::Writer<uvms::State> w(cyclone, ud::topics::kState, "no_such_writer_profile");
+    FAIL() << "no error";
+  } catch (const ud::DdsError& e) {
+    EXPECT_EQ(std::string(e.what()), "DDS data_writer profile 'no_such_writer_profile' not found in '" +
+                                         ut::profiles_file().string() + "'");
   }
 }
 

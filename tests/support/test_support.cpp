@@ -21,6 +21,7 @@ namespace uvms::testing {
 std::filesystem::path bin_dir() { return UVMS_TEST_BIN_DIR; }
 std::filesystem::path source_dir() { return UVMS_TEST_SOURCE_DIR; }
 std::filesystem::path profiles_file() { return source_dir() / "deploy/qos/fastdds_profiles.xml"; }
+std::filesystem::path cyclone_config_file() { return source_dir() / "deploy/qos/cyclonedds.xml"; }
 
 std::filesystem::path fresh_dir(const std::string& tag) {
   static std::atomic<int> counter{0};

@@ -16,6 +16,8 @@ std::filesystem::path bin_dir();
 std::filesystem::path source_dir();
 /// The project's QoS profile file.
 std::filesystem::path profiles_file();
+/// The source tree's Cyclone DDS configuration (deploy/qos/cyclonedds.xml).
+std::filesystem::path cyclone_config_file();
 /// A fresh empty directory under the system temp dir, unique per call.
 std::filesystem::path fresh_dir(const std::string& tag);
 

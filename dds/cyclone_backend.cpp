@@ -1,0 +1,411 @@
+// Cyclone DDS 0.10 backend of the dds/ layer, on its C API and the idlc types.
+//
+// Samples cross between the fastddsgen C++ types the nodes use and the idlc C structs Cyclone
+// serialises, member by member (uvms_cyclone.hpp, generated from the IDL), through a stack
+// buffer: no allocation of ours on the write or take path. Both vendors write XCDR1, so a
+// Cyclone participant and a Fast DDS one share a domain.
+//
+// Reception path as in the Fast DDS backend: a listener bumps a generation counter and
+// notifies a condition variable; wait() sleeps on it and checks a read condition.
+//
+// What Cyclone does not expose: the writer's sequence number of a sample (SampleMeta::sequence
+// is 0, "unknown") and its reception time (SampleMeta::reception_ns is the take time).
+
+#include <dds/dds.h>
+
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+
+#include "dds/backend.hpp"
+#include "uvms_cyclone.hpp"
+
+namespace uvms::dds::detail {
+namespace {
+
+namespace cy = uvms::msg::cyclone;
+
+std::string why(dds_return_t rc) { return dds_strretcode(rc); }
+
+// The Cyclone domains of this process: one dds_create_domain per domain id, with the first
+// participant's configuration, deleted with its last participant.
+class Domains {
+ public:
+  void acquire(int id, const std::string& config) {
+    std::lock_guard lk(m_);
+    auto& d = domains_[id];
+    if (d.refs == 0) {
+      const dds_entity_t e = dds_create_domain(static_cast<dds_domainid_t>(id), config.c_str());
+      if (e < 0) {
+        domains_.erase(id);
+        throw DdsError("cannot create Cyclone DDS domain " + std::to_string(id) + " from '" +
+                       config + "': " + why(e) + " (Cyclone logged the details)");
+      }
+      d.entity = e;
+    }
+    ++d.refs;
+  }
+  void release(int id) {
+    std::lock_guard lk(m_);
+    auto it = domains_.find(id);
+    if (it == domains_.end()) return;
+    if (--it->second.refs == 0) {
+      dds_delete(it->second.entity);
+      domains_.erase(it);
+    }
+  }
+
+ private:
+  struct Domain {
+    dds_entity_t entity = 0;
+    int refs = 0;
+  };
+  std::mutex m_;
+  std::map<int, Domain> domains_;
+};
+Domains& domains() {
+  static Domains d;
+  return d;
+}
+
+// Our configuration first, then the user's $CYCLONEDDS_URI: Cyclone applies the sources in
+// order, so a setting of the user's wins over ours.
+std::string domain_config(const std::filesystem::path& file) {
+  if (file.empty()) {
+    throw DdsError("dds.vendor cyclonedds needs its configuration file (dds.cyclone_config_file)");
+  }
+  if (!std::filesystem::exists(file)) {
+    throw DdsError("Cyclone DDS configuration file '" + file.string() + "' does not exist");
+  }
+  std::string config = "file://" + std::filesystem::absolute(file).string();
+  if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri != nullptr && *uri != '\0') {
+    config += ",";
+    config += uri;
+  }
+  return config;
+}
+
+struct QosDeleter {
+  void operator()(dds_qos_t* q) const { dds_delete_qos(q); }
+};
+struct ListenerDeleter {
+  void operator()(dds_listener_t* l) const { dds_delete_listener(l); }
+};
+
+std::unique_ptr<dds_qos_t, QosDeleter> make_qos(const EndpointQos& e,
+                                                const EndpointOptions& options) {
+  std::unique_ptr<dds_qos_t, QosDeleter> q(dds_create_qos());
+  dds_qset_reliability(q.get(), e.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                       e.max_blocking.count());
+  dds_qset_durability(q.get(),
+                      e.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  dds_qset_history(q.get(), e.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST,
+                   e.keep_all ? 1 : e.depth);
+  dds_qset_resource_limits(q.get(), e.max_samples, e.max_instances, e.max_samples_per_instance);
+  const auto deadline = options.deadline.count() > 0 ? options.deadline : e.deadline;
+  dds_qset_deadline(q.get(), deadline.count() > 0 ? deadline.count() : DDS_INFINITY);
+  dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(q.get(), 1, &xcdr1);
+  return q;
+}
+
+const cy::Type& type_of(const TopicKey& key) {
+  const cy::Type* t = cy::find_type(key.type_name);
+  if (t == nullptr) {
+    throw DdsError("no Cyclone DDS type support for '" + std::string(key.type_name) + "'");
+  }
+  return *t;
+}
+
+}  // namespace
+
+class CycloneParticipant final : public ParticipantImpl {
+ public:
+  explicit CycloneParticipant(const Participant::Options& o) : ParticipantImpl(o) {
+    if (!std::filesystem::exists(o.profiles_file)) {
+      throw DdsError("DDS profiles file '" + o.profiles_file.string() + "' does not exist");
+    }
+    domains().acquire(o.domain, domain_config(o.cyclone_config_file));
+    std::unique_ptr<dds_qos_t, QosDeleter> q(dds_create_qos());
+    dds_qset_entity_name(q.get(), o.name.c_str());
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(o.domain), q.get(), nullptr);
+    if (participant_ < 0) {
+      domains().release(o.domain);
+      throw DdsError("cannot create a Cyclone DDS participant on domain " +
+                     std::to_string(o.domain) + ": " + why(participant_));
+    }
+    dds_get_guid(participant_, &guid_);
+    if (o.track_discovery) {
+      publications_ =
+          dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+      subscriptions_ =
+          dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, nullptr);
+    }
+  }
+  ~CycloneParticipant() override {
+    dds_delete(participant_);
+    domains().release(options_.domain);
+  }
+
+  WriterImpl* make_writer(const TopicKey& key, std::string_view profile,
+                          const EndpointOptions& options) override;
+  ReaderImpl* make_reader(const TopicKey& key, std::string_view profile,
+                          std::function<void(ReaderImpl&)> on_data,
+                          const EndpointOptions& options) override;
+
+  std::vector<Participant::DiscoveredTopic> discovered_topics() const override {
+    std::map<std::string, Participant::DiscoveredTopic> by_name;
+    auto count = [&](dds_entity_t reader, bool writers) {
+      if (reader <= 0) return;
+      constexpr int kMax = 1024;
+      void* samples[kMax] = {nullptr};
+      dds_sample_info_t infos[kMax];
+      const int n = dds_read(reader, samples, infos, kMax, kMax);
+      for (int i = 0; i < n; ++i) {
+        const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[i]);
+        if (!infos[i].valid_data || infos[i].instance_state != DDS_IST_ALIVE) continue;
+        if (std::equal(std::begin(e->participant_key.v), std::end(e->participant_key.v),
+                       std::begin(guid_.v))) {
+          continue;  // our own endpoints
+        }
+        auto& t = by_name[e->topic_name];
+        t.name = e->topic_name;
+        t.type_name = e->type_name;
+        (writers ? t.writers : t.readers) += 1;
+      }
+      if (n > 0) dds_return_loan(reader, samples, n);
+    };
+    count(publications_, true);
+    count(subscriptions_, false);
+    std::vector<Participant::DiscoveredTopic> out;
+    for (auto& [name, t] : by_name) out.push_back(t);
+    return out;
+  }
+
+  dds_entity_t topic(const TopicKey& key) {
+    std::lock_guard lk(m_);
+    const std::string name(key.topic);
+    if (auto it = topics_.find(name); it != topics_.end()) return it->second;
+    const dds_entity_t t =
+        dds_create_topic(participant_, type_of(key).descriptor, name.c_str(), nullptr, nullptr);
+    if (t < 0) throw DdsError("cannot create Cyclone DDS topic '" + name + "': " + why(t));
+    topics_.emplace(name, t);
+    return t;
+  }
+
+  EndpointQos qos(std::string_view profile, bool writer) {
+    std::lock_guard lk(m_);
+    const auto k = std::make_pair(std::string(profile), writer);
+    if (auto it = qos_.find(k); it != qos_.end()) return it->second;
+    return qos_.emplace(k, read_endpoint_qos(options_.profiles_file, profile, writer))
+        .first->second;
+  }
+
+  dds_entity_t participant_ = 0;
+
+ private:
+  dds_guid_t guid_{};
+  dds_entity_t publications_ = 0;
+  dds_entity_t subscriptions_ = 0;
+  std::mutex m_;
+  std::map<std::string, dds_entity_t> topics_;
+  std::map<std::pair<std::string, bool>, EndpointQos> qos_;
+};
+
+class CycloneWriter final : public WriterImpl {
+ public:
+  CycloneWriter(CycloneParticipant& p, const TopicKey& key, std::string_view profile,
+                const EndpointOptions& options)
+      : p_(p), waitable_(p.shutdown_), type_(type_of(key)) {
+    const dds_entity_t t = p.topic(key);
+    const auto qos = make_qos(p.qos(profile, true), options);
+    std::unique_ptr<dds_listener_t, ListenerDeleter> l(dds_create_listener(this));
+    dds_lset_publication_matched(l.get(), &CycloneWriter::on_matched);
+    dds_lset_offered_deadline_missed(l.get(), &CycloneWriter::on_deadline);
+    p.add(&waitable_);
+    writer_ = dds_create_writer(p.participant_, t, qos.get(), l.get());
+    if (writer_ < 0) {
+      p.remove(&waitable_);
+      throw DdsError("cannot create a Cyclone DDS writer on '" + std::string(key.topic) +
+                     "' with profile '" + std::string(profile) + "': " + why(writer_));
+    }
+  }
+  ~CycloneWriter() override {
+    dds_delete(writer_);  // waits for running listeners
+    p_.remove(&waitable_);
+  }
+
+  bool write(const void* sample) override {
+    alignas(std::max_align_t) unsigned char buf[cy::kMaxCSize];
+    type_.to_c(sample, buf);
+    return dds_write(writer_, buf) == DDS_RETCODE_OK;
+  }
+  std::size_t matched() const override { return matched_; }
+  WaitResult wait_matched(std::size_t n, std::chrono::nanoseconds timeout) override {
+    return wait_for(waitable_, p_.shutdown_, timeout, [&] { return matched_ >= n; });
+  }
+  bool wait_acknowledged(std::chrono::nanoseconds timeout) override {
+    return dds_wait_for_acks(writer_, timeout.count()) == DDS_RETCODE_OK;
+  }
+  std::uint64_t deadline_missed() const override { return deadline_missed_; }
+
+ private:
+  static void on_matched(dds_entity_t, const dds_publication_matched_status_t s, void* arg) {
+    auto* w = static_cast<CycloneWriter*>(arg);
+    w->matched_ = s.current_count;
+    w->waitable_.notify();
+  }
+  static void on_deadline(dds_entity_t, const dds_offered_deadline_missed_status_t s, void* arg) {
+    static_cast<CycloneWriter*>(arg)->deadline_missed_ = s.total_count;
+  }
+
+  CycloneParticipant& p_;
+  Waitable waitable_;
+  const cy::Type& type_;
+  dds_entity_t writer_ = 0;
+  std::atomic<std::size_t> matched_{0};
+  std::atomic<std::uint64_t> deadline_missed_{0};
+};
+
+class CycloneReader final : public ReaderImpl {
+ public:
+  CycloneReader(CycloneParticipant& p, const TopicKey& key, std::string_view profile,
+                std::function<void(ReaderImpl&)> on_data, const EndpointOptions& options)
+      : p_(p), waitable_(p.shutdown_), type_(type_of(key)), on_data_(std::move(on_data)) {
+    const dds_entity_t t = p.topic(key);
+    const auto qos = make_qos(p.qos(profile, false), options);
+    std::unique_ptr<dds_listener_t, ListenerDeleter> l(dds_create_listener(this));
+    dds_lset_data_available(l.get(), &CycloneReader::on_data_available);
+    dds_lset_subscription_matched(l.get(), &CycloneReader::on_matched);
+    dds_lset_sample_lost(l.get(), &CycloneReader::on_lost);
+    dds_lset_requested_deadline_missed(l.get(), &CycloneReader::on_deadline);
+    p.add(&waitable_);
+    const dds_entity_t r = dds_create_reader(p.participant_, t, qos.get(), l.get());
+    if (r < 0) {
+      p.remove(&waitable_);
+      throw DdsError("cannot create a Cyclone DDS reader on '" + std::string(key.topic) +
+                     "' with profile '" + std::string(profile) + "': " + why(r));
+    }
+    dds_entity_t none = 0;
+    reader_.compare_exchange_strong(none, r);
+    any_ = dds_create_readcondition(r, DDS_ANY_STATE);
+  }
+  ~CycloneReader() override {
+    dds_delete(reader());  // and its read condition; waits for running listeners
+    p_.remove(&waitable_);
+  }
+
+  bool take_next(void* sample) override { return take(sample, info_); }
+  bool take_next(void* sample, SampleMeta& meta) override {
+    if (!take(sample, info_)) return false;
+    meta.writer = writer_guid(info_.publication_handle);
+    meta.sequence = 0;  // Cyclone does not expose the writer's sequence number
+    meta.source_ns = info_.source_timestamp;
+    meta.reception_ns = dds_time();
+    return true;
+  }
+  std::uint64_t unread() override {
+    // Counted by reading (marks the samples read, which takes ignore): the recorder's backlog.
+    constexpr int kMax = 4096;
+    static thread_local void* samples[kMax];
+    static thread_local dds_sample_info_t infos[kMax];
+    std::fill(std::begin(samples), std::end(samples), nullptr);
+    const int n = dds_read(reader(), samples, infos, kMax, kMax);
+    if (n <= 0) return 0;
+    dds_return_loan(reader(), samples, n);
+    return static_cast<std::uint64_t>(n);
+  }
+  WaitResult wait_data(std::chrono::nanoseconds timeout) override {
+    return wait_for(waitable_, p_.shutdown_, timeout, [&] { return dds_triggered(any_) > 0; });
+  }
+  std::size_t matched() const override { return matched_; }
+  WaitResult wait_matched(std::size_t n, std::chrono::nanoseconds timeout) override {
+    return wait_for(waitable_, p_.shutdown_, timeout, [&] { return matched_ >= n; });
+  }
+  std::uint64_t lost() const override { return lost_; }
+  std::uint64_t deadline_missed() const override { return deadline_missed_; }
+
+ private:
+  dds_entity_t reader() const { return reader_.load(); }
+
+  bool take(void* sample, dds_sample_info_t& info) {
+    alignas(std::max_align_t) unsigned char buf[cy::kMaxCSize];
+    void* samples[1] = {buf};
+    for (;;) {
+      if (dds_take(reader(), samples, &info, 1, 1) <= 0) return false;
+      if (!info.valid_data) continue;  // skip dispose/unregister notifications
+      type_.from_c(buf, sample);
+      return true;
+    }
+  }
+
+  std::array<std::uint8_t, 16> writer_guid(dds_instance_handle_t h) {
+    if (auto it = guids_.find(h); it != guids_.end()) return it->second;
+    std::array<std::uint8_t, 16> g{};
+    if (dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader(), h)) {
+      std::copy(std::begin(e->key.v), std::end(e->key.v), g.begin());
+      dds_builtintopic_free_endpoint(e);
+      guids_.emplace(h, g);  // an unknown writer stays uncached: asked again next time
+    }
+    return g;
+  }
+
+  static CycloneReader* self(dds_entity_t rd, void* arg) {
+    auto* r = static_cast<CycloneReader*>(arg);
+    // A listener can run before dds_create_reader has returned: its entity is the reader.
+    dds_entity_t none = 0;
+    r->reader_.compare_exchange_strong(none, rd);
+    return r;
+  }
+  static void on_data_available(dds_entity_t rd, void* arg) {
+    auto* r = self(rd, arg);
+    if (r->on_data_) {
+      std::lock_guard lk(r->dispatch_m_);
+      r->on_data_(*r);
+    }
+    r->waitable_.notify();
+  }
+  static void on_matched(dds_entity_t rd, const dds_subscription_matched_status_t s, void* arg) {
+    auto* r = self(rd, arg);
+    r->matched_ = s.current_count;
+    r->waitable_.notify();
+  }
+  static void on_lost(dds_entity_t rd, const dds_sample_lost_status_t s, void* arg) {
+    self(rd, arg)->lost_ = s.total_count;
+  }
+  static void on_deadline(dds_entity_t rd, const dds_requested_deadline_missed_status_t s,
+                          void* arg) {
+    self(rd, arg)->deadline_missed_ = s.total_count;
+  }
+
+  CycloneParticipant& p_;
+  Waitable waitable_;
+  const cy::Type& type_;
+  std::function<void(ReaderImpl&)> on_data_;
+  std::mutex dispatch_m_;
+  std::atomic<dds_entity_t> reader_{0};
+  dds_entity_t any_ = 0;
+  dds_sample_info_t info_{};
+  std::unordered_map<dds_instance_handle_t, std::array<std::uint8_t, 16>> guids_;
+  std::atomic<std::size_t> matched_{0};
+  std::atomic<std::uint64_t> lost_{0};
+  std::atomic<std::uint64_t> deadline_missed_{0};
+};
+
+WriterImpl* CycloneParticipant::make_writer(const TopicKey& key, std::string_view profile,
+                                            const EndpointOptions& options) {
+  return new CycloneWriter(*this, key, profile, options);
+}
+ReaderImpl* CycloneParticipant::make_reader(const TopicKey& key, std::string_view profile,
+                                            std::function<void(ReaderImpl&)> on_data,
+                                            const EndpointOptions& options) {
+  return new CycloneReader(*this, key, profile, std::move(on_data), options);
+}
+
+std::unique_ptr<ParticipantImpl> make_cyclonedds_participant(const Participant::Options& o) {
+  return std::make_unique<CycloneParticipant>(o);
+}
+
+}  // namespace uvms::dds::detail

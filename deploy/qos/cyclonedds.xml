@@ -1,0 +1,42 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  Transport and discovery of every UVMS participant on Cyclone DDS (dds.vendor: cyclonedds),
+  the counterpart of the participant profile of fastdds_profiles.xml. The node passes this
+  file to dds_create_domain, followed by $CYCLONEDDS_URI when that is set: Cyclone applies the
+  sources in order, so a user's setting there wins over this file's. Endpoint QoS is not here:
+  both vendors read it from the profiles of fastdds_profiles.xml (dds/backend.hpp).
+
+  Loopback-only, as the Fast DDS profile: unicast on 127.0.0.1, no multicast, discovery by
+  unicast peers on 127.0.0.1 covering participant indices 0..31 (the ports Fast DDS probes
+  too, so the vendors find each other). This Debian build has no shared memory (iceoryx).
+-->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface address="127.0.0.1"/>
+      </Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>
+      <Peers>
+        <Peer address="127.0.0.1"/>
+      </Peers>
+      <!-- As leaseAnnouncement in the Fast DDS profile: a node started last is known within
+           100 ms. -->
+      <SPDPInterval>100ms</SPDPInterval>
+      <LeaseDuration>10s</LeaseDuration>
+    </Discovery>
+    <Internal>
+      <SocketReceiveBufferSize min="4MB"/>
+      <SocketSendBufferSize min="1MB"/>
+    </Internal>
+    <Tracing>
+      <Verbosity>warning</Verbosity>
+      <!-- Into the node's log, not a cyclonedds.log in its working folder. -->
+      <OutputFile>stderr</OutputFile>
+    </Tracing>
+  </Domain>
+</CycloneDDS>
