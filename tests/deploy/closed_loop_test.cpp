@@ -34,11 +34,15 @@ struct Recording {
 // Runs the grasp scenario through uvms-compose on a private domain while this process
 // records uvms/state and uvms/command.
 Recording run_dds(const std::vector<std::string>& sets, const std::string& tag,
-                  const fs::path& scenario = ut::source_dir() / "deploy/scenarios/grasp.yaml") {
+                  const fs::path& scenario = ut::source_dir() / "deploy/scenarios/grasp.yaml",
+                  ud::Vendor vendor = ud::Vendor::kFastdds) {
   ut::DomainLease lease;
   const auto dir = ut::fresh_dir(tag);
   Recording rec;
-  ud::Participant p({.domain = lease.domain(), .profiles_file = ut::profiles_file(),
+  ud::Participant p({.domain = lease.domain(),
+                     .vendor = vendor,
+                     .profiles_file = ut::profiles_file(),
+                     .cyclone_config_file = ut::cyclone_config_file(),
                      .name = "closed-loop-test"});
   ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
   ud::Reader<uvms::Command> commands(p, ud::topics::kCommand,
@@ -152,6 +156,32 @@ TEST(ClosedLoop, WithSensorsAndActuatorsLockstepOverDdsIsBitIdenticalToTheHarnes
   ASSERT_EQ(a.compose_exit, 0);
   EXPECT_EQ(a.summary.value("deterministic", false), true);
   EXPECT_GT(a.summary.value("gains_updates", 0), 0) << "the optimiser's gains were not applied";
+  expect_identical_to_harness(a, sets, file);
+}
+
+// The whole graph on Cyclone DDS (this test reads it over Fast DDS): the same figures as the
+// harness, hence as the Fast DDS graph, to the last bit.
+TEST(ClosedLoop, OnCycloneDdsLockstepIsBitIdenticalToTheHarness) {
+  const std::vector<std::string> sets{"duration_s=2", "dds.vendor=cyclonedds"};
+  const Recording a = run_dds(sets, "closed-loop-cyclone");
+  ASSERT_EQ(a.compose_exit, 0);
+  EXPECT_EQ(a.summary.value("deterministic", false), true);
+  EXPECT_EQ(a.summary.value("degraded_steps", -1), 0);
+  EXPECT_GT(a.summary.value("gains_updates", 0), 0) << "the optimiser's gains were not applied";
+  expect_identical_to_harness(a, sets);
+}
+
+// The shipped mixed graph: plant and recorder on Cyclone, the loop nodes on Fast DDS (this test
+// reads it over Cyclone).
+TEST(ClosedLoop, MixedVendorGraphIsBitIdenticalToTheHarness) {
+  const fs::path file = ut::source_dir() / "deploy/scenarios/grasp-mixed.yaml";
+  const std::vector<std::string> sets{"duration_s=2"};
+  const Recording a = run_dds(sets, "closed-loop-mixed", file, ud::Vendor::kCyclonedds);
+  ASSERT_EQ(a.compose_exit, 0);
+  EXPECT_EQ(a.summary.value("deterministic", false), true);
+  EXPECT_EQ(a.summary.value("degraded_steps", -1), 0);
+  EXPECT_GT(a.summary.value("gains_updates", 0), 0) << "the optimiser's gains were not applied";
+  EXPECT_EQ(a.summary["recording_check"].value("ok", false), true) << a.summary["recording_check"];
   expect_identical_to_harness(a, sets, file);
 }
 

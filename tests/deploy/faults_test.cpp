@@ -143,8 +143,7 @@ Outcome run(const std::string& tag, const std::vector<std::string>& sets,
   const auto dir = ut::fresh_dir(tag);
   Outcome o;
   o.out = dir / "run";
-  ud::Participant p({.domain = lease.domain(), .profiles_file = ut::profiles_file(),
-                     .name = "faults-test"});
+  ud::Participant p(ut::participant_options(lease.domain(), "faults-test"));
   ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
   ud::Reader<uvms::Command> commands(p, ud::topics::kCommand,
                                      ud::topics::kCommand.reader_all_profile);
@@ -171,7 +170,9 @@ Outcome run(const std::string& tag, const std::vector<std::string>& sets,
                                 "dds.liveness_timeout_s=0.5",
                                 // the observer and controller faults run on fixed gains
                                 "--set",
-                                "optimizer.instances=0"};
+                                "optimizer.instances=0",
+                                "--set",
+                                "dds.vendor=" + ut::test_vendor_name()};
   for (const auto& s : sets) {
     argv.push_back("--set");
     argv.push_back(s);

@@ -45,8 +45,7 @@ RunResult run(const std::string& tag, const std::vector<std::string>& sets,
   ut::DomainLease lease;
   RunResult r;
   r.dir = ut::fresh_dir(tag) / "run";
-  ud::Participant p({.domain = lease.domain(), .profiles_file = ut::profiles_file(),
-                     .name = "recording-test"});
+  ud::Participant p(ut::participant_options(lease.domain(), "recording-test"));
   ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
   // The optimiser waits for as many gains readers as the plant waits for state readers.
   ud::Reader<uvms::Gains> gains(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile);
@@ -54,7 +53,8 @@ RunResult run(const std::string& tag, const std::vector<std::string>& sets,
                                 (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(),
                                 "--out", r.dir.string(), "--domain", std::to_string(lease.domain()),
                                 "--quiet", "--set", "plant.extra_state_readers=1",
-                                "--set", "recorder.plots=false"};
+                                "--set", "recorder.plots=false",
+                                "--set", "dds.vendor=" + ut::test_vendor_name()};
   for (const auto& s : sets) {
     argv.push_back("--set");
     argv.push_back(s);
@@ -106,23 +106,37 @@ TEST(Recording, RealtimeGraspIsRecordedCompletelyAndAgreesWithThePublishers) {
     EXPECT_EQ(num(s, t, "recorded"), num(s, t, "published")) << t;
   }
   EXPECT_GE(num(s, "uvms/state", "published"), 20000u);
-  // The file itself, per writer: contiguous DDS sequence numbers from 1.
+  // The file itself, per writer: contiguous DDS sequence numbers from 1. Cyclone DDS does not
+  // expose them (recorded as 0): there the payloads' own seq must increase instead.
   uvms::bag::BagReader bag(r.dir / "run.db");
   EXPECT_EQ(bag.meta("closed").value_or(""), "true");
-  for (const char* t : {"uvms/state", "uvms/command", "uvms/estimate", "uvms/reference",
-                        "uvms/truth"}) {
+  EXPECT_EQ(bag.meta("vendor").value_or(""), ut::test_vendor_name());
+  const bool dds_seq = ut::test_vendor() == ud::Vendor::kFastdds;
+  ud::for_each_topic([&](const auto& spec) {
+    using T = typename std::decay_t<decltype(spec)>::Type;
+    const std::string t(spec.name);
+    if (t == "uvms/gains" || t == "uvms/health") return;
     std::map<std::string, std::vector<std::uint64_t>> seqs;
     bag.for_each(bag.topic(t).id, [&](const uvms::bag::Row& row) {
-      seqs[uvms::bag::writer_hex(row.writer)].push_back(row.seq);
+      T sample;
+      EXPECT_TRUE(ud::deserialize(row.payload.data(), row.payload.size(), sample)) << t;
+      seqs[uvms::bag::writer_hex(row.writer)].push_back(dds_seq ? row.seq : sample.seq());
       return true;
     });
     ASSERT_EQ(seqs.size(), 1u) << t << ": one writer expected";
     const auto& v = seqs.begin()->second;
+    ASSERT_FALSE(v.empty()) << t;
     for (std::size_t i = 0; i < v.size(); ++i) {
-      ASSERT_EQ(v[i], i + 1) << t << ": sequence " << i + 1 << " missing or out of order";
+      if (dds_seq) {
+        ASSERT_EQ(v[i], i + 1) << t << ": sequence " << i + 1 << " missing or out of order";
+      } else if (i > 0) {
+        // A payload seq may skip (a realtime controller's overrun): in order, and the count
+        // below says none is missing.
+        ASSERT_GT(v[i], v[i - 1]) << t << ": out of order at row " << i;
+      }
     }
     EXPECT_EQ(v.size(), num(s, t, "published")) << t;
-  }
+  });
   std::printf("[ figures  ] realtime 20 s: state %llu, rows %llu, payload %.1f MB, backlog_max %llu, "
               "recorder cpu_share %.3f\n",
               static_cast<unsigned long long>(num(s, "uvms/state", "recorded")),

@@ -8,6 +8,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -22,6 +24,17 @@ std::filesystem::path bin_dir() { return UVMS_TEST_BIN_DIR; }
 std::filesystem::path source_dir() { return UVMS_TEST_SOURCE_DIR; }
 std::filesystem::path profiles_file() { return source_dir() / "deploy/qos/fastdds_profiles.xml"; }
 std::filesystem::path cyclone_config_file() { return source_dir() / "deploy/qos/cyclonedds.xml"; }
+
+std::string test_vendor_name() {
+  const char* v = std::getenv("UVMS_DDS_VENDOR");
+  if (v == nullptr || *v == '\0') return "fastdds";
+  const std::string name = v;
+  if (name != "fastdds" && name != "cyclonedds") {
+    std::fprintf(stderr, "UVMS_DDS_VENDOR='%s': expected fastdds or cyclonedds\n", v);
+    std::abort();
+  }
+  return name;
+}
 
 std::filesystem::path fresh_dir(const std::string& tag) {
   static std::atomic<int> counter{0};

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "dds/participant.hpp"
+
 namespace uvms::testing {
 
 /// Directory of the built executables and the project's source tree (compile definitions).
@@ -18,6 +20,23 @@ std::filesystem::path source_dir();
 std::filesystem::path profiles_file();
 /// The source tree's Cyclone DDS configuration (deploy/qos/cyclonedds.xml).
 std::filesystem::path cyclone_config_file();
+
+/// The vendor the graph tests run on: $UVMS_DDS_VENDOR (tests/deploy/CMakeLists.txt registers
+/// the fault and recording tests once per vendor), else Fast DDS.
+std::string test_vendor_name();
+/// The same as the dds/ enum, for the test's own participant.
+inline uvms::dds::Vendor test_vendor() {
+  return test_vendor_name() == "cyclonedds" ? uvms::dds::Vendor::kCyclonedds
+                                            : uvms::dds::Vendor::kFastdds;
+}
+/// Participant options of a test's own participant on test_vendor().
+inline uvms::dds::Participant::Options participant_options(int domain, const std::string& name) {
+  return {.domain = domain,
+          .vendor = test_vendor(),
+          .profiles_file = profiles_file(),
+          .cyclone_config_file = cyclone_config_file(),
+          .name = name};
+}
 /// A fresh empty directory under the system temp dir, unique per call.
 std::filesystem::path fresh_dir(const std::string& tag);
 
