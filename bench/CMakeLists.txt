@@ -1,7 +1,8 @@
 # Benchmarks (bench/README.md).
 #  uvms-bench-roundtrip      round-trip latency of a uvms/state sample through the dds/ layer
 #  uvms-bench-roundtrip-raw  the same ping-pong straight on the Fast DDS 2.9 API, same QoS
-# bench/dds_roundtrip.sh runs both side by side with Cyclone's ddsperf ping/pong.
+#  uvms-bench-roundtrip-raw-cyclone  the same straight on the Cyclone DDS 0.10 C API
+# bench/dds_roundtrip.sh runs them side by side with Cyclone's ddsperf ping/pong.
 
 add_executable(uvms-bench-roundtrip dds_roundtrip.cpp)
 target_link_libraries(uvms-bench-roundtrip PRIVATE uvms_dds uvms_msgs CLI11::CLI11
@@ -14,6 +15,14 @@ target_link_libraries(uvms-bench-roundtrip-raw PRIVATE uvms_msgs fastrtps fastcd
                                                        nlohmann_json::nlohmann_json
                                                        Threads::Threads)
 uvms_target_defaults(uvms-bench-roundtrip-raw)
+
+add_executable(uvms-bench-roundtrip-raw-cyclone raw_cyclone_roundtrip.cpp)
+target_include_directories(uvms-bench-roundtrip-raw-cyclone PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(uvms-bench-roundtrip-raw-cyclone PRIVATE uvms_msgs uvms_msgs_cyclone
+                                                               CLI11::CLI11
+                                                               nlohmann_json::nlohmann_json
+                                                               Threads::Threads)
+uvms_target_defaults(uvms-bench-roundtrip-raw-cyclone)
 
 # One plant step (RK4 with the composite-rigid-body mass matrix), allocations per step.
 add_executable(uvms-bench-plant-step plant_step_bench.cpp)

@@ -1,18 +1,21 @@
 // uvms-bench-roundtrip: round-trip latency of a uvms/state sample between two processes
-// through the project's dds/ layer (Participant, Writer<State>, Reader<State>), with the QoS
-// profiles of deploy/qos/fastdds_profiles.xml (stream_writer / stream_reader).
+// through the project's dds/ layer (Participant, Writer<State>, Reader<State>) on either vendor
+// (--vendor), with the QoS profiles of deploy/qos/fastdds_profiles.xml (stream_writer /
+// stream_reader).
 //
 //   uvms-bench-roundtrip --role pong --domain 201 &
 //   uvms-bench-roundtrip --role ping --domain 201 --count 10000 --rate-hz 1000 --json out.json
 //
-// Protocol and statistics: bench/roundtrip_common.hpp. The raw Fast DDS twin is
-// bench/raw_fastdds_roundtrip.cpp; bench/dds_roundtrip.sh runs both and ddsperf side by side.
+// Protocol and statistics: bench/roundtrip_common.hpp. The raw twins are
+// bench/raw_fastdds_roundtrip.cpp and bench/raw_cyclone_roundtrip.cpp; bench/dds_roundtrip.sh
+// runs them all and ddsperf side by side.
 
 #include <cstdio>
 #include <exception>
 
 #include "dds/endpoint.hpp"
 #include "dds/participant.hpp"
+#include "dds/profiles.hpp"
 #include "dds/topics.hpp"
 #include "roundtrip_common.hpp"
 
@@ -21,6 +24,14 @@
 #include <mutex>
 
 namespace {
+
+uvms::dds::Participant::Options participant(const uvms::bench::Options& o, const char* name) {
+  return {.domain = o.domain,
+          .vendor = *uvms::dds::parse_vendor(o.vendor),
+          .profiles_file = o.profiles,
+          .cyclone_config_file = o.cyclone_config,
+          .name = name};
+}
 
 using uvms::bench::Clock;
 using uvms::bench::kStopSeq;
@@ -34,7 +45,7 @@ constexpr uvms::dds::TopicSpec<uvms::State> kPong{"bench/pong", "stream_writer",
 // Pong answers inside the reader's callback (the receive thread), the reception path the
 // layer offers for nodes that answer one sample with another.
 int run_pong(const uvms::bench::Options& o) {
-  uvms::dds::Participant p({.domain = o.domain, .profiles_file = o.profiles, .name = "bench-pong"});
+  uvms::dds::Participant p(participant(o, "bench-pong"));
   uvms::dds::Writer<uvms::State> out(p, kPong);
   std::mutex m;
   std::condition_variable cv;
@@ -73,7 +84,7 @@ int run_pong(const uvms::bench::Options& o) {
 }
 
 int run_ping(const uvms::bench::Options& o) {
-  uvms::dds::Participant p({.domain = o.domain, .profiles_file = o.profiles, .name = "bench-ping"});
+  uvms::dds::Participant p(participant(o, "bench-ping"));
   uvms::dds::Writer<uvms::State> out(p, kPing);
   uvms::dds::Reader<uvms::State> in(p, kPong);
   const auto match = uvms::bench::seconds(o.match_timeout_s);
@@ -86,7 +97,7 @@ int run_ping(const uvms::bench::Options& o) {
 
   uvms::State s = uvms::bench::make_sample();
   uvms::State reply;
-  uvms::bench::Recorder rec(o, "layer");
+  uvms::bench::Recorder rec(o, o.vendor == "cyclonedds" ? "layer-cyclone" : "layer");
   uvms::bench::Pacer pacer(o.rate_hz);
   const auto reply_timeout = std::chrono::duration_cast<Clock::duration>(
       uvms::bench::seconds(o.reply_timeout_s));

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Round-trip latency of a uvms/state-sized sample between two processes over loopback:
-# the dds/ layer (uvms-bench-roundtrip), the same ping-pong straight on Fast DDS
-# (uvms-bench-roundtrip-raw) and Cyclone DDS's ddsperf ping/pong, interleaved K times.
+# the dds/ layer on Fast DDS (layer) and on Cyclone DDS (layer-cyclone), the same ping-pong
+# straight on Fast DDS (raw) and on the Cyclone C API (raw-cyclone), and Cyclone DDS's ddsperf
+# ping/pong, interleaved K times. Every Cyclone participant takes deploy/qos/cyclonedds.xml.
 # See bench/README.md.
 #
 #   bench/dds_roundtrip.sh [--count N] [--alternations K] [--out DIR] [--bin DIR]
@@ -24,6 +25,7 @@ out="$repo/build/bench-roundtrip"
 bin=""
 diagnostics=0
 profiles="$repo/deploy/qos/fastdds_profiles.xml"
+cyclone_config="$repo/deploy/qos/cyclonedds.xml"
 
 usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; }
 while [[ $# -gt 0 ]]; do
@@ -42,7 +44,8 @@ while [[ $# -gt 0 ]]; do
 done
 
 # --- binaries ------------------------------------------------------------------------------
-has_bins() { [[ -x "$1/uvms-bench-roundtrip" && -x "$1/uvms-bench-roundtrip-raw" ]]; }
+has_bins() { [[ -x "$1/uvms-bench-roundtrip" && -x "$1/uvms-bench-roundtrip-raw" &&
+               -x "$1/uvms-bench-roundtrip-raw-cyclone" ]]; }
 build_type() { sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$1/../CMakeCache.txt" 2>/dev/null; }
 optimised() {  # Release or RelWithDebInfo, no sanitizers
   local t; t="$(build_type "$1")"
@@ -66,7 +69,7 @@ if [[ -z "$bin" ]]; then
   fi
 fi
 if [[ -z "$bin" ]] || ! has_bins "$bin"; then
-  echo "cannot find uvms-bench-roundtrip{,-raw}: build them or pass --bin DIR" >&2
+  echo "cannot find uvms-bench-roundtrip{,-raw,-raw-cyclone}: build them or pass --bin DIR" >&2
   exit 2
 fi
 command -v ddsperf >/dev/null || { echo "ddsperf (cyclonedds-tools) not found" >&2; exit 2; }
@@ -75,8 +78,10 @@ command -v ddsperf >/dev/null || { echo "ddsperf (cyclonedds-tools) not found" >
 mkdir -p "$out"
 size="$("$bin/uvms-bench-roundtrip" --print-size)"
 
-# Cyclone on loopback only, unicast discovery.
-export CYCLONEDDS_URI='<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><Peers><Peer Address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+# ddsperf takes the nodes' Cyclone configuration (loopback only, unicast discovery); the
+# layer and raw-cyclone binaries pass the same file to dds_create_domain themselves.
+unset CYCLONEDDS_URI
+ddsperf_uri="file://$cyclone_config"
 
 # Private domain per pair: 200..230, starting at a random offset and advancing every pair, so
 # consecutive pairs (and consecutive runs, most likely) never share a domain.
@@ -94,14 +99,19 @@ run_pair() {
   local json="$dir/$name.json" log="$dir/$name.log"
   : >"$log"
   case "$name" in
-    layer|raw|raw-thread)
+    layer|layer-cyclone|raw|raw-thread|raw-cyclone)
       local exe="$bin/uvms-bench-roundtrip" extra=()
-      [[ "$name" == raw* ]] && exe="$bin/uvms-bench-roundtrip-raw"
-      [[ "$name" == raw-thread ]] && extra=(--reply-in thread)
+      case "$name" in
+        layer-cyclone) extra=(--vendor cyclonedds) ;;
+        raw) exe="$bin/uvms-bench-roundtrip-raw" ;;
+        raw-thread) exe="$bin/uvms-bench-roundtrip-raw"; extra=(--reply-in thread) ;;
+        raw-cyclone) exe="$bin/uvms-bench-roundtrip-raw-cyclone" ;;
+      esac
       timeout "$pair_timeout" "$exe" --role pong --domain "$domain" --profiles "$profiles" \
-        "${extra[@]}" >>"$log.pong" 2>&1 &
+        --cyclone-config "$cyclone_config" "${extra[@]}" >>"$log.pong" 2>&1 &
       pong_pid=$!
       timeout "$pair_timeout" "$exe" --role ping --domain "$domain" --profiles "$profiles" \
+        --cyclone-config "$cyclone_config" "${extra[@]}" \
         --count "$count" --rate-hz "$rate" --warmup "$warmup" --json "$json" >>"$log" 2>&1 || rc=$?
       wait "$pong_pid" || true
       ;;
@@ -109,10 +119,12 @@ run_pair() {
       # ddsperf prints statistics once a second; the first second (discovery, warm-up) is
       # dropped when aggregating and whole windows are kept until $count round trips are
       # covered, so run two seconds longer than the measurement.
-      ddsperf -i "$domain" -D $((measure_s + 6)) pong >"$log.pong" 2>&1 &
+      CYCLONEDDS_URI="$ddsperf_uri" ddsperf -i "$domain" -D $((measure_s + 6)) pong \
+        >"$log.pong" 2>&1 &
       pong_pid=$!
       sleep 0.3
-      ddsperf -i "$domain" -D $((measure_s + 2)) ping "${rate}Hz" size "$size" >"$log" 2>&1 || rc=$?
+      CYCLONEDDS_URI="$ddsperf_uri" ddsperf -i "$domain" -D $((measure_s + 2)) ping "${rate}Hz" \
+        size "$size" >"$log" 2>&1 || rc=$?
       kill "$pong_pid" 2>/dev/null || true
       wait "$pong_pid" 2>/dev/null || true
       "$PY" - "$log" "$json" "$domain" "$rate" "$size" "$count" <<'EOF'
@@ -167,7 +179,7 @@ EOF
   if [[ "$name" != ddsperf ]]; then tail -n 1 "$log" | sed "s/^[a-z-]*:/$name:/"; fi
 }
 
-pairs=(layer raw ddsperf)
+pairs=(layer raw layer-cyclone raw-cyclone ddsperf)
 if [[ $diagnostics -eq 1 ]]; then
   pairs+=(raw-thread)
 fi
@@ -217,15 +229,20 @@ for k, r in enumerate(runs, 1):
         d = r[n]
         print("  %-14s %9.1f %9.1f %9.1f %9.1f %9d %6s" % (n, val(d, "p50_us"), val(d, "p99_us"),
               val(d, "max_us"), val(d, "mean_us"), int(d.get("received", 0)), d.get("lost", "-")))
-    print("  layer/raw p50 = %.3f" % ratio(val(r["layer"], "p50_us"), val(r["raw"], "p50_us")))
+    print("  layer/raw p50 = %.3f, layer-cyclone/raw-cyclone p50 = %.3f"
+          % (ratio(val(r["layer"], "p50_us"), val(r["raw"], "p50_us")),
+             ratio(val(r["layer-cyclone"], "p50_us"), val(r["raw-cyclone"], "p50_us"))))
 
 summary = {}
 for n in names:
     summary[n] = {q: med([val(r[n], q) for r in runs]) for q in ("p50_us", "p99_us", "max_us", "mean_us")}
-ratios = [ratio(val(r["layer"], "p50_us"), val(r["raw"], "p50_us")) for r in runs]
-good = [x for x in ratios if not math.isnan(x)]
-ratio_med = med(ratios)
-spread = [min(good), max(good)] if good else [float("nan")] * 2
+def ratios_of(a, b):
+    rs = [ratio(val(r[a], "p50_us"), val(r[b], "p50_us")) for r in runs]
+    diffs = [val(r[a], "p50_us") - val(r[b], "p50_us") for r in runs]
+    gs = [x for x in rs if not math.isnan(x)]
+    return rs, med(rs), ([min(gs), max(gs)] if gs else [float("nan")] * 2), med(diffs)
+ratios, ratio_med, spread, diff_med = ratios_of("layer", "raw")
+cratios, cratio_med, cspread, cdiff_med = ratios_of("layer-cyclone", "raw-cyclone")
 extra = {}
 for a, b in (("raw-thread", "raw"), ("layer", "raw-thread")):
     if a in names and b in names:
@@ -233,7 +250,11 @@ for a, b in (("raw-thread", "raw"), ("layer", "raw-thread")):
         gs = [x for x in rs if not math.isnan(x)]
         extra["%s/%s" % (a, b)] = dict(per_alternation=rs, median=med(rs),
                                        min=min(gs) if gs else None, max=max(gs) if gs else None)
-met = (not math.isnan(ratio_med)) and ratio_med <= 1.10
+# The target (issue 15): layer / raw vendor API <= 1.1 at p50, or at most 10 us more.
+def meets(r, d):
+    return (not math.isnan(r) and r <= 1.10) or (not math.isnan(d) and d <= 10.0)
+met = meets(ratio_med, diff_med)
+cmet = meets(cratio_med, cdiff_med)
 
 print()
 print("summary: median over %d alternations (%d round trips each, %d-byte sample, %.0f Hz)" % (K, count, size, rate))
@@ -242,10 +263,17 @@ for n in names:
     s = summary[n]
     print("  %-14s %9.1f %9.1f %9.1f %9.1f" % (n, s["p50_us"], s["p99_us"], s["max_us"], s["mean_us"]))
 print("  layer/raw at p50 per alternation: " + " ".join("%.3f" % x for x in ratios))
-print("  layer/raw at p50: median %.3f, spread %.3f..%.3f" % (ratio_med, spread[0], spread[1]))
+print("  layer/raw at p50: median %.3f, spread %.3f..%.3f, median difference %+.1f us"
+      % (ratio_med, spread[0], spread[1], diff_med))
+print("  layer-cyclone/raw-cyclone at p50 per alternation: " + " ".join("%.3f" % x for x in cratios))
+print("  layer-cyclone/raw-cyclone at p50: median %.3f, spread %.3f..%.3f, median difference %+.1f us"
+      % (cratio_med, cspread[0], cspread[1], cdiff_med))
+print("  raw-cyclone/raw at p50: median %.3f (the vendors side by side)"
+      % med([ratio(val(r["raw-cyclone"], "p50_us"), val(r["raw"], "p50_us")) for r in runs]))
 for key, e in extra.items():
     print("  %s at p50: median %.3f, spread %.3f..%.3f" % (key, e["median"], e["min"] or float("nan"), e["max"] or float("nan")))
-print("  target (layer adds <= 10 %% to raw Fast DDS at p50): %s" % ("MET" if met else "NOT MET"))
+print("  target (layer <= 1.1 x its raw vendor API at p50, or <= +10 us): Fast DDS %s, Cyclone %s"
+      % ("MET" if met else "NOT MET", "MET" if cmet else "NOT MET"))
 
 def clean(o):
     if isinstance(o, float) and math.isnan(o):
@@ -264,8 +292,11 @@ report = dict(count=count, rate_hz=rate, sample_bytes=size, alternations=K, impl
               machine=dict(nproc=os.cpu_count(), cpu=cpu),
               runs=runs, median=summary,
               ratio_layer_over_raw_p50=dict(per_alternation=ratios, median=ratio_med,
-                                            min=spread[0], max=spread[1]),
-              other_ratios_p50=extra, target_ratio=1.10, target_met=met)
+                                            min=spread[0], max=spread[1], median_diff_us=diff_med),
+              ratio_layer_cyclone_over_raw_cyclone_p50=dict(per_alternation=cratios, median=cratio_med,
+                                            min=cspread[0], max=cspread[1], median_diff_us=cdiff_med),
+              other_ratios_p50=extra, target_ratio=1.10, target_diff_us=10.0,
+              target_met=dict(fastdds=met, cyclonedds=cmet))
 json.dump(clean(report), open(os.path.join(out, "roundtrip.json"), "w"), indent=2)
 print("wrote " + os.path.join(out, "roundtrip.json"))
 EOF

@@ -1,8 +1,9 @@
 #pragma once
-// Shared parts of the two round-trip benchmarks (uvms-bench-roundtrip through the dds/ layer,
-// uvms-bench-roundtrip-raw straight on Fast DDS): command line, the sample, the ping pacing,
-// the statistics and the JSON report. Only the DDS calls differ between the two binaries, so
-// the protocol and the arithmetic are identical by construction.
+// Shared parts of the round-trip benchmarks (uvms-bench-roundtrip through the dds/ layer on
+// either vendor, uvms-bench-roundtrip-raw straight on Fast DDS, uvms-bench-roundtrip-raw-cyclone
+// straight on the Cyclone C API): command line, the sample, the ping pacing, the statistics
+// and the JSON report. Only the DDS calls differ between the binaries, so the protocol and the
+// arithmetic are identical by construction.
 //
 // Protocol: ping writes uvms::State samples with seq = 0, 1, 2, ... on "bench/ping" at a fixed
 // rate (absolute deadlines: next += period; sleep_until(next)), one outstanding at a time; pong
@@ -36,6 +37,8 @@ struct Options {
   std::uint64_t count = 10000;
   double rate_hz = 1000.0;
   std::string profiles = "deploy/qos/fastdds_profiles.xml";
+  std::string vendor = "fastdds";  // the layer binary: fastdds or cyclonedds
+  std::string cyclone_config = "deploy/qos/cyclonedds.xml";
   std::uint64_t warmup = 200;
   std::string json;
   double reply_timeout_s = 1.0;   // ping: a reply not back within this is counted lost
@@ -53,7 +56,12 @@ inline bool parse(int argc, char** argv, const char* what, bool raw, Options& o,
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--count", o.count, "measured round trips (after warm-up)");
   app.add_option("--rate-hz", o.rate_hz, "ping rate (Hz)")->check(CLI::PositiveNumber);
-  app.add_option("--profiles", o.profiles, "Fast DDS XML profiles file");
+  app.add_option("--profiles", o.profiles, "XML profiles file (QoS of both vendors)");
+  app.add_option("--cyclone-config", o.cyclone_config, "Cyclone DDS configuration XML");
+  if (!raw) {
+    app.add_option("--vendor", o.vendor, "DDS vendor of the layer")
+        ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  }
   app.add_option("--warmup", o.warmup, "round trips not recorded");
   app.add_option("--json", o.json, "write the result of ping as JSON to this file");
   app.add_option("--reply-timeout", o.reply_timeout_s, "ping: seconds before a reply is lost");

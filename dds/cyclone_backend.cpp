@@ -6,14 +6,16 @@
 // Cyclone participant and a Fast DDS one share a domain.
 //
 // Reception path as in the Fast DDS backend: a listener bumps a generation counter and
-// notifies a condition variable; wait() sleeps on it and checks a read condition.
+// notifies a condition variable; wait() sleeps on it.
 //
 // What Cyclone does not expose: the writer's sequence number of a sample (SampleMeta::sequence
-// is 0, "unknown") and its reception time (SampleMeta::reception_ns is the take time).
+// is 0, "unknown") and its reception time: each reader's listener takes its samples as they
+// are delivered, on the receive thread, into a queue that records it (CycloneReader).
 
 #include <dds/dds.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <map>
 #include <mutex>
 #include <string>
@@ -275,7 +277,16 @@ class CycloneReader final : public ReaderImpl {
                 std::function<void(ReaderImpl&)> on_data, const EndpointOptions& options)
       : p_(p), waitable_(p.shutdown_), type_(type_of(key)), on_data_(std::move(on_data)) {
     const dds_entity_t t = p.topic(key);
-    const auto qos = make_qos(p.qos(profile, false), options);
+    const EndpointQos eq = p.qos(profile, false);
+    keep_last_ = !eq.keep_all;
+    // The queue holds what the history would: depth samples (keep last), else up to kMaxQueue.
+    const std::size_t capacity =
+        std::clamp<std::size_t>(keep_last_ ? static_cast<std::size_t>(eq.depth) : kMaxQueue, 1,
+                                kMaxQueue);
+    slots_.resize(capacity * type_.c_size);
+    scratch_.resize(type_.c_size);
+    queue_.resize(capacity);
+    const auto qos = make_qos(eq, options);
     std::unique_ptr<dds_listener_t, ListenerDeleter> l(dds_create_listener(this));
     dds_lset_data_available(l.get(), &CycloneReader::on_data_available);
     dds_lset_subscription_matched(l.get(), &CycloneReader::on_matched);
@@ -297,28 +308,36 @@ class CycloneReader final : public ReaderImpl {
     p_.remove(&waitable_);
   }
 
-  bool take_next(void* sample) override { return take(sample, info_); }
+  bool take_next(void* sample) override {
+    Entry e;
+    return pop(sample, e);
+  }
   bool take_next(void* sample, SampleMeta& meta) override {
-    if (!take(sample, info_)) return false;
-    meta.writer = writer_guid(info_.publication_handle);
+    Entry e;
+    if (!pop(sample, e)) return false;
+    meta.writer = writer_guid(e.writer);
     meta.sequence = 0;  // Cyclone does not expose the writer's sequence number
-    meta.source_ns = info_.source_timestamp;
-    meta.reception_ns = dds_time();
+    meta.source_ns = e.source;
+    meta.reception_ns = e.received;
     return true;
   }
   std::uint64_t unread() override {
-    // Counted by reading (marks the samples read, which takes ignore): the recorder's backlog.
-    constexpr int kMax = 4096;
-    static thread_local void* samples[kMax];
-    static thread_local dds_sample_info_t infos[kMax];
-    std::fill(std::begin(samples), std::end(samples), nullptr);
-    const int n = dds_read(reader(), samples, infos, kMax, kMax);
-    if (n <= 0) return 0;
-    dds_return_loan(reader(), samples, n);
-    return static_cast<std::uint64_t>(n);
+    std::uint64_t n;
+    {
+      std::lock_guard lk(m_);
+      n = count_;
+    }
+    // What the queue had no room for, still in the reader (rare: a reader far behind).
+    return n + (dds_triggered(any_) > 0 ? 1 : 0);
   }
   WaitResult wait_data(std::chrono::nanoseconds timeout) override {
-    return wait_for(waitable_, p_.shutdown_, timeout, [&] { return dds_triggered(any_) > 0; });
+    return wait_for(waitable_, p_.shutdown_, timeout, [&] {
+      {
+        std::lock_guard lk(m_);
+        if (count_ > 0) return true;
+      }
+      return dds_triggered(any_) > 0;
+    });
   }
   std::size_t matched() const override { return matched_; }
   WaitResult wait_matched(std::size_t n, std::chrono::nanoseconds timeout) override {
@@ -328,17 +347,53 @@ class CycloneReader final : public ReaderImpl {
   std::uint64_t deadline_missed() const override { return deadline_missed_; }
 
  private:
-  dds_entity_t reader() const { return reader_.load(); }
+  // The receive queue: the listener takes every sample as it is delivered (on the receive
+  // thread) into a preallocated ring of idlc structs, stamped with its reception time, which
+  // Cyclone does not record. Keep-last readers drop their oldest when full, as the history
+  // would; keep-all readers leave what does not fit in the reader, so that its resource limits
+  // still hold back a fast writer (those samples get their take time).
+  struct Entry {
+    dds_instance_handle_t writer = 0;
+    dds_time_t source = 0;
+    std::int64_t received = 0;
+  };
+  static constexpr std::size_t kMaxQueue = 1024;
 
-  bool take(void* sample, dds_sample_info_t& info) {
-    alignas(std::max_align_t) unsigned char buf[cy::kMaxCSize];
-    void* samples[1] = {buf};
+  dds_entity_t reader() const { return reader_.load(); }
+  unsigned char* slot(std::size_t i) { return &slots_[i * type_.c_size]; }
+
+  // Called with m_ held: takes from the reader into the queue while there is room.
+  void fill(dds_entity_t rd) {
+    dds_sample_info_t info;
+    const std::int64_t now = dds_time();
     for (;;) {
-      if (dds_take(reader(), samples, &info, 1, 1) <= 0) return false;
-      if (!info.valid_data) continue;  // skip dispose/unregister notifications
-      type_.from_c(buf, sample);
-      return true;
+      const bool full = count_ == queue_.size();
+      if (full && !keep_last_) return;
+      // Into a free slot; when full (keep last), into scratch, then over the oldest.
+      const std::size_t at = full ? head_ : (head_ + count_) % queue_.size();
+      void* samples[1] = {full ? scratch_.data() : slot(at)};
+      if (dds_take(rd, samples, &info, 1, 1) <= 0) return;
+      if (!info.valid_data) continue;  // dispose/unregister notifications
+      if (full) std::memcpy(slot(at), scratch_.data(), type_.c_size);
+      queue_[at] = {info.publication_handle, info.source_timestamp, now};
+      if (full) {
+        head_ = (head_ + 1) % queue_.size();
+      } else {
+        ++count_;
+      }
     }
+  }
+
+  bool pop(void* sample, Entry& e) {
+    std::lock_guard lk(m_);
+    if (count_ == 0) fill(reader());  // samples the listener has not seen yet
+    if (count_ == 0) return false;
+    type_.from_c(slot(head_), sample);
+    e = queue_[head_];
+    head_ = (head_ + 1) % queue_.size();
+    --count_;
+    if (!keep_last_) fill(reader());  // room again: what the queue left in the reader
+    return true;
   }
 
   std::array<std::uint8_t, 16> writer_guid(dds_instance_handle_t h) {
@@ -361,6 +416,10 @@ class CycloneReader final : public ReaderImpl {
   }
   static void on_data_available(dds_entity_t rd, void* arg) {
     auto* r = self(rd, arg);
+    {
+      std::lock_guard lk(r->m_);
+      r->fill(rd);
+    }
     if (r->on_data_) {
       std::lock_guard lk(r->dispatch_m_);
       r->on_data_(*r);
@@ -383,11 +442,17 @@ class CycloneReader final : public ReaderImpl {
   CycloneParticipant& p_;
   Waitable waitable_;
   const cy::Type& type_;
+  bool keep_last_ = true;
+  std::mutex m_;  // the queue
+  std::vector<unsigned char> slots_;
+  std::vector<unsigned char> scratch_;
+  std::vector<Entry> queue_;
+  std::size_t head_ = 0;
+  std::size_t count_ = 0;
   std::function<void(ReaderImpl&)> on_data_;
   std::mutex dispatch_m_;
   std::atomic<dds_entity_t> reader_{0};
   dds_entity_t any_ = 0;
-  dds_sample_info_t info_{};
   std::unordered_map<dds_instance_handle_t, std::array<std::uint8_t, 16>> guids_;
   std::atomic<std::size_t> matched_{0};
   std::atomic<std::uint64_t> lost_{0};

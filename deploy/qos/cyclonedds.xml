@@ -30,6 +30,11 @@
       <LeaseDuration>10s</LeaseDuration>
     </Discovery>
     <Internal>
+      <!-- As the Fast DDS stream writers' 5 ms heartbeat and the readers' immediate response:
+           the lockstep plant waits for acknowledgements every 500 steps, and with Cyclone's
+           100 ms default (readers answer within 10 ms) each wait took about a heartbeat. -->
+      <HeartbeatInterval min="1ms" minsched="5ms" max="100ms">5ms</HeartbeatInterval>
+      <AckDelay>0ms</AckDelay>
       <SocketReceiveBufferSize min="4MB"/>
       <SocketSendBufferSize min="1MB"/>
     </Internal>

@@ -148,10 +148,15 @@ TEST(Recording, RealtimeGraspIsRecordedCompletelyAndAgreesWithThePublishers) {
 
 // SIGKILL mid-run: the run goes on (the recorder is not required for the loop), the file
 // opens, is marked not closed, and holds every state this test received more than
-// recorder.flush_ms (+ 100 ms of scheduling margin) before the kill.
+// recorder.flush_ms (+ 100 ms of scheduling margin) before the kill. In realtime, where the
+// recorder keeps pace: lockstep without an optimiser runs 6-7 times faster than real time,
+// 30,000-35,000 rows/s, more than the recorder writes on this machine, and its reader may then
+// hold up to max_samples_per_instance (5000, 0.7 s at that pace) that a kill loses by design
+// (measured on Cyclone DDS: 300 to 2500 of the required states missing).
 TEST(Recording, ASigkilledRecorderLeavesAReadableFileUpToItsFlushBound) {
   const RunResult r = run("recording-sigkill",
-                          {"duration_s=8", "processes.0.required=false", "optimizer.instances=0"},
+                          {"duration_s=8", "clock=realtime", "processes.0.required=false",
+                           "optimizer.instances=0"},
                           std::uint64_t{4000});
   ASSERT_TRUE(r.killed);
   EXPECT_EQ(r.compose_exit, 0) << ut::read_file(r.dir.parent_path() / "compose.log");
