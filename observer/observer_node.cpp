@@ -16,6 +16,10 @@
 // not in a DDS callback: waiting for gains inside the receive thread would block the
 // reception of those very gains.)
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
 #include <optional>
 
 #include "lockstep/gains.hpp"
@@ -36,6 +40,7 @@ namespace un = uvms::node;
 using uvms::dds::seconds;
 using uvms::dds::vec12;
 using uvms::model::Vec12;
+using Clock = std::chrono::steady_clock;
 
 namespace {
 
@@ -53,17 +58,24 @@ int run(un::NodeRuntime& rt) {
            ? uvms::config::processes_in_graph(s, "uvms-controller")
            : 0) +
       static_cast<std::size_t>(uvms::lockstep::gains_instances(s));
-  ud::Reader<uvms::State> states(rt.participant(), ud::topics::kState,
-                                 ud::topics::kState.reader_all_profile, un::stream_deadline(s));
+  // Realtime polls a reader; lockstep answers in a callback reader (below).
+  std::optional<ud::Reader<uvms::State>> states;
+  if (s.clock == uvms::config::Clock::kRealtime) {
+    states.emplace(rt.participant(), ud::topics::kState, ud::topics::kState.reader_all_profile,
+                   un::stream_deadline(s));
+  }
   uvms::node::GainsFollower gains(s, rt.participant());
   std::uint64_t switches = 0, bad_bandwidths = 0;
-  // The bandwidths that switch in before the step to state k (nullopt: none).
-  const auto select_gains = [&](std::uint64_t k) -> std::optional<uvms::control::GainSet> {
+  // The bandwidths that switch in before the step to state k (nullopt: none). In lockstep the
+  // caller has waited (unlocked) until the period's gains are complete or given up on.
+  const auto select_gains = [&](std::uint64_t k,
+                                Clock::time_point since) -> std::optional<uvms::control::GainSet> {
     if (gains.instances() == 0) return std::nullopt;
     if (s.clock == uvms::config::Clock::kRealtime) return gains.take_newest();
     const auto n = gains.switching_at(k);
     if (!n) return std::nullopt;
-    return gains.wait_and_select(*n, [&] { return rt.stop_requested(); });
+    gains.drain();
+    return gains.finish(*n, since, Clock::now());
   };
   rt.health().set_state(uvms::NODE_RUNNING, "waiting for uvms/state");
 
@@ -76,12 +88,14 @@ int run(un::NodeRuntime& rt) {
   constexpr std::uint64_t kCheckEvery = 100;  // the conditions at 10 Hz of simulated time
   bool degraded = false;
   // State k -> estimate k, in order (lockstep::ObserverStep, as the harness).
-  const auto process = [&](const uvms::State& st) {
+  auto last_state_at = Clock::now();
+  const auto process = [&](const uvms::State& st, Clock::time_point gains_since) {
+    last_state_at = gains_since;
     const Vec12 q = vec12(st.q()), dq = vec12(st.dq());
     gains.on_step(st.seq());
     std::optional<uvms::control::GainSet> g;
     if (obs.started()) {
-      g = select_gains(st.seq());
+      g = select_gains(st.seq(), gains_since);
       if (st.seq() != last_seq + 1) gaps += st.seq() - last_seq - 1;
     }
     const auto r = obs.on_state(q, dq, vec12(st.tau_commanded()), g ? &*g : nullptr);
@@ -120,27 +134,79 @@ int run(un::NodeRuntime& rt) {
   // Takes every state received, in order; the number of this vehicle's.
   const auto take_states = [&] {
     std::size_t n = 0;
-    while (states.take_next(taken)) {
+    while (states->take_next(taken)) {
       if (taken.vehicle() != s.vehicle) continue;
-      process(taken);
+      process(taken, Clock::now());
       ++n;
     }
     return n;
   };
   uvms::node::RateLoopStats loop_stats{};
   if (s.clock == uvms::config::Clock::kLockstep) {
+    // State k is answered on the DDS receive thread (a callback reader: no thread hand-off per
+    // step) unless answering would wait, for the first estimate's readers or for the gains
+    // switching at k: those states, and every state after them, go to this thread in order,
+    // which waits without the lock so that the receive thread can take the gains meanwhile.
+    std::mutex mu;
+    std::condition_variable queue_cv;
+    std::deque<uvms::State> queue;
+    bool closed = false;
+    // Under mu: true if state k can be answered without waiting.
+    const auto ready = [&](std::uint64_t k) {
+      if (!obs.started()) return false;
+      const auto n = gains.switching_at(k);
+      if (!n || gains.lost()) return true;
+      gains.drain();
+      return gains.complete(*n);
+    };
+    std::optional<ud::Reader<uvms::State>> callback;
+    {
+      std::lock_guard lk(mu);
+      callback.emplace(rt.participant(), ud::topics::kState,
+                       std::function<void(const uvms::State&)>([&](const uvms::State& st) {
+                         std::lock_guard lk2(mu);
+                         if (closed || st.vehicle() != s.vehicle) return;
+                         if (queue.empty() && ready(st.seq())) {
+                           process(st, Clock::now());
+                           return;
+                         }
+                         queue.push_back(st);
+                         queue_cv.notify_one();
+                       }),
+                                        ud::topics::kState.reader_all_profile);
+    }
+    const auto liveness = seconds(s.dds.liveness_timeout_s);
+    std::unique_lock lk(mu);
     while (!rt.stop_requested()) {
-      const auto w = states.wait(seconds(s.dds.liveness_timeout_s));
-      if (w == ud::WaitResult::kShutdown) break;
-      if (w == ud::WaitResult::kTimeout) {
-        if (!degraded && obs.started()) {
+      if (!queue_cv.wait_for(lk, std::min<std::chrono::nanoseconds>(liveness, 100ms),
+                             [&] { return !queue.empty() || rt.stop_requested(); })) {
+        // Nothing queued; the callback answers. Degraded when no state at all arrives.
+        if (!degraded && obs.started() && Clock::now() - last_state_at > liveness) {
           degraded = true;
           rt.health().set_state(uvms::NODE_DEGRADED, "no uvms/state within the liveness timeout");
         }
         continue;
       }
-      take_states();
+      if (rt.stop_requested()) break;
+      const uvms::State st = queue.front();
+      const auto since = Clock::now();
+      if (obs.started()) {
+        if (const auto n = gains.switching_at(st.seq())) {
+          for (;;) {
+            gains.drain();
+            if (rt.stop_requested() || !gains.keep_waiting(*n, since, Clock::now())) break;
+            lk.unlock();
+            gains.reader().wait(100ms);
+            lk.lock();
+          }
+        }
+      }
+      queue.pop_front();
+      process(st, since);
     }
+    closed = true;
+    lk.unlock();
+    callback.reset();
   } else {
     // Realtime: a fixed-rate loop at realtime.observer_phase_us of the run's grid
     // (node/rate_loop.hpp); each tick steps through the states received, waiting for the
@@ -152,7 +218,7 @@ int run(un::NodeRuntime& rt) {
       loop.sleep_to_tick();
       const bool fresh = loop.take_input(
           [&] { return take_states() > 0; },
-          [&](auto timeout) { return states.wait(timeout) != ud::WaitResult::kShutdown; });
+          [&](auto timeout) { return states->wait(timeout) != ud::WaitResult::kShutdown; });
       const auto now = std::chrono::steady_clock::now();
       if (fresh) {
         last_state = now;
@@ -183,7 +249,7 @@ int run(un::NodeRuntime& rt) {
     // estimate.
     if (un::stream_deadline(s).deadline.count() > 0) {
       m["observer"]["loop"]["dds_deadline_missed"] = {
-          {"requested", {{"uvms/state", states.deadline_missed()}}},
+          {"requested", {{"uvms/state", states->deadline_missed()}}},
           {"offered", {{"uvms/estimate", estimates.deadline_missed()}}}};
     }
   }
