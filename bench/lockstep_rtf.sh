@@ -8,7 +8,7 @@
 #                         [--diagnostics]
 #
 # Per alternation (all with --set optimizer.instances=0: fixed gains, no solves), for each
-# vendor V of --vendor (default fastdds) in turn: (i) uvms-compose up deploy/scenarios/grasp.yaml
+# vendor V of --vendor (default cyclonedds, the default vendor) in turn: (i) uvms-compose up deploy/scenarios/grasp.yaml
 # --set duration_s=S --set dds.vendor=V --quiet (real_time_factor, loop_latency_us, wall_s from
 # summary.json); (ii) the raw round trip of V as bench/dds_roundtrip.sh runs it
 # (uvms-bench-roundtrip-raw or -raw-cyclone, N = 5000 round trips at R = 1000 Hz); then
@@ -37,7 +37,7 @@ scenario="$repo/deploy/scenarios/grasp.yaml"
 profiles="$repo/deploy/qos/fastdds_profiles.xml"
 
 usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; }
-vendor_list=fastdds
+vendor_list=cyclonedds  # the default vendor; --vendor fastdds,cyclonedds compares them
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --duration) duration="$2"; shift 2 ;;

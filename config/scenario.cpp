@@ -194,6 +194,24 @@ std::size_t state_readers_in_graph(const Scenario& scenario) {
   return graph + static_cast<std::size_t>(std::max(0, scenario.plant.extra_state_readers));
 }
 
+std::filesystem::path resolve_cyclone_config(const Scenario& scenario) {
+  try {
+    return resolve_data_path(scenario, scenario.dds.cyclone_config_file);
+  } catch (const ConfigError&) {
+    // The default name, not found where the scenario is: the file beside the profiles file.
+    if (scenario.dds.cyclone_config_file != DdsConfig{}.cyclone_config_file) throw;
+    std::filesystem::path beside;
+    try {
+      beside = resolve_data_path(scenario, scenario.dds.profiles_file).parent_path() /
+               "cyclonedds.xml";
+    } catch (const ConfigError&) {
+    }
+    std::error_code ec;
+    if (!beside.empty() && std::filesystem::exists(beside, ec)) return beside;
+    throw;
+  }
+}
+
 std::filesystem::path resolve_data_path(const Scenario& scenario, const std::string& relative) {
   namespace fs = std::filesystem;
   const fs::path rel(relative);

@@ -64,7 +64,8 @@ inline constexpr int kDefaultBatchNice = 10;
 
 /// `dds:` DDS vendor, domain and QoS.
 struct DdsConfig {
-  DdsVendor vendor = DdsVendor::kFastdds;
+  // Cyclone: measured faster on this machine, lockstep and realtime (README, DDS vendors).
+  DdsVendor vendor = DdsVendor::kCyclonedds;
   int domain = 0;
   std::string profiles_file = "qos/fastdds_profiles.xml";
   std::string cyclone_config_file = "qos/cyclonedds.xml";
@@ -86,7 +87,8 @@ void Visit(Archive& a, DdsConfig& s) {
   a.Field("cyclone_config_file", s.cyclone_config_file,
           {.help = "Cyclone DDS transport/discovery XML of the cyclonedds participants (endpoint "
                    "QoS comes from profiles_file); $CYCLONEDDS_URI, when set, is applied after it "
-                   "and wins; paths resolve as profiles_file"});
+                   "and wins; paths resolve as profiles_file, and the default is also looked for "
+                   "beside profiles_file"});
   a.Field("participant_profile", s.participant_profile,
           {.help = "participant profile name in profiles_file"});
   a.Field("liveness_timeout_s", s.liveness_timeout_s,
@@ -281,6 +283,9 @@ void Validate(SectionChecker& c, const Scenario& s);
 /// data folder. Absolute paths are returned if they exist. Throws ConfigError
 /// `cannot find 'REL' (looked in A, B, C)`.
 std::filesystem::path resolve_data_path(const Scenario& scenario, const std::string& relative);
+/// dds.cyclone_config_file resolved as resolve_data_path does; the default name, when it is not
+/// found there, is also looked for beside the resolved profiles_file. Throws ConfigError.
+std::filesystem::path resolve_cyclone_config(const Scenario& scenario);
 
 /// The installed data folder, e.g. /usr/local/share/uvms.
 std::filesystem::path installed_data_dir();

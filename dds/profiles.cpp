@@ -39,7 +39,7 @@ std::string_view vendor_name(Vendor v) {
 
 Vendor default_vendor() {
   const char* env = std::getenv("UVMS_DDS_VENDOR");
-  if (env == nullptr || *env == '\0') return Vendor::kFastdds;
+  if (env == nullptr || *env == '\0') return Vendor::kCyclonedds;
   if (auto v = parse_vendor(env)) return *v;
   throw DdsError(std::string("UVMS_DDS_VENDOR: expected fastdds or cyclonedds, got '") + env + "'");
 }

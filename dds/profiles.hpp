@@ -22,7 +22,7 @@ std::optional<Vendor> parse_vendor(std::string_view name);
 std::string_view vendor_name(Vendor v);
 
 /// The vendor of tools run without a scenario: $UVMS_DDS_VENDOR when set (a bad value throws
-/// DdsError), else Fast DDS.
+/// DdsError), else Cyclone DDS (the default of the scenarios too).
 Vendor default_vendor();
 
 }  // namespace uvms::dds

@@ -92,7 +92,7 @@ NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario
   o.name = args_.name;
   o.profiles_file = config::resolve_data_path(scenario_, scenario_.dds.profiles_file);
   if (o.vendor == Vendor::kCyclonedds) {
-    o.cyclone_config_file = config::resolve_data_path(scenario_, scenario_.dds.cyclone_config_file);
+    o.cyclone_config_file = config::resolve_cyclone_config(scenario_);
   }
   participant_ = std::make_unique<Participant>(o);
   health_ = std::make_unique<HealthPublisher>(*participant_, scenario_.vehicle, args_.name,

@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   ply->add_option("--profiles", o.profiles, "QoS profile XML (default: the installed one)");
   ply->add_option("--vendor", o.vendor,
-                  "DDS implementation (default: $UVMS_DDS_VENDOR, else fastdds)")
+                  "DDS implementation (default: $UVMS_DDS_VENDOR, else cyclonedds)")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   ply->add_option("--cyclone-config", o.cyclone_config,
                   "Cyclone DDS XML (default: cyclonedds.xml beside the profiles)");

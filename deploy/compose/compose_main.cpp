@@ -105,7 +105,7 @@ std::vector<std::string> check_environment(const uc::Scenario& s) {
       });
   if (any_cyclone) {
     try {
-      uc::resolve_data_path(s, s.dds.cyclone_config_file);
+      uc::resolve_cyclone_config(s);
     } catch (const std::exception& e) {
       errors.push_back(std::string("dds.cyclone_config_file: ") + e.what());
     }
@@ -238,7 +238,7 @@ class Run {
     s_.dds.domain = uc::resolve_domain(o_.domain, s_);
     s_.dds.profiles_file = uc::resolve_data_path(s_, s_.dds.profiles_file).string();
     try {  // needed only by Cyclone participants (checked by validate when there are any)
-      s_.dds.cyclone_config_file = uc::resolve_data_path(s_, s_.dds.cyclone_config_file).string();
+      s_.dds.cyclone_config_file = uc::resolve_cyclone_config(s_).string();
     } catch (const uc::ConfigError&) {
     }
     // The model file and the nominal model's factors, drawn once here so every process uses

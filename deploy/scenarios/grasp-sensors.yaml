@@ -83,7 +83,7 @@ target:
   path_duration_s: 20
 
 dds:
-  vendor: fastdds
+  vendor: cyclonedds        # or fastdds; a process entry's vendor: overrides it
   domain: 0
   profiles_file: qos/fastdds_profiles.xml
   participant_profile: uvms_participant

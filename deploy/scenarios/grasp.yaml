@@ -52,7 +52,7 @@ target:
   path_duration_s: 20
 
 dds:
-  vendor: fastdds
+  vendor: cyclonedds        # or fastdds; a process entry's vendor: overrides it
   domain: 0                 # tests use 100..199 and the benchmarks 200..230
   profiles_file: qos/fastdds_profiles.xml
   participant_profile: uvms_participant

@@ -27,10 +27,10 @@ add_dependencies(faults_test uvms-compose uvms-plant uvms-observer uvms-controll
                  uvms-recorder)
 # Realtime fault runs judge wall-clock behaviour: not alongside CPU-heavy tests.
 gtest_discover_tests(faults_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)
-# ... and again with the whole graph on Cyclone DDS.
-gtest_discover_tests(faults_test TEST_PREFIX "cyclonedds."
+# ... and again with the whole graph on Fast DDS (the default vendor is Cyclone DDS).
+gtest_discover_tests(faults_test TEST_PREFIX "fastdds."
                      PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE
-                                ENVIRONMENT "UVMS_DDS_VENDOR=cyclonedds")
+                                ENVIRONMENT "UVMS_DDS_VENDOR=fastdds")
 
 add_executable(recording_test recording_test.cpp)
 target_link_libraries(recording_test PRIVATE uvms_bag uvms_dds uvms_config uvms_test_support
@@ -43,9 +43,9 @@ if(TARGET uvms-bag)
 endif()
 # Realtime recording judges wall-clock behaviour: not alongside CPU-heavy tests.
 gtest_discover_tests(recording_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)
-gtest_discover_tests(recording_test TEST_PREFIX "cyclonedds."
+gtest_discover_tests(recording_test TEST_PREFIX "fastdds."
                      PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE
-                                ENVIRONMENT "UVMS_DDS_VENDOR=cyclonedds")
+                                ENVIRONMENT "UVMS_DDS_VENDOR=fastdds")
 
 add_executable(study_test study_test.cpp)
 target_link_libraries(study_test PRIVATE uvms_test_support nlohmann_json::nlohmann_json GTest::gtest_main)

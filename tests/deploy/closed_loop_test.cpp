@@ -159,11 +159,12 @@ TEST(ClosedLoop, WithSensorsAndActuatorsLockstepOverDdsIsBitIdenticalToTheHarnes
   expect_identical_to_harness(a, sets, file);
 }
 
-// The whole graph on Cyclone DDS (this test reads it over Fast DDS): the same figures as the
-// harness, hence as the Fast DDS graph, to the last bit.
-TEST(ClosedLoop, OnCycloneDdsLockstepIsBitIdenticalToTheHarness) {
-  const std::vector<std::string> sets{"duration_s=2", "dds.vendor=cyclonedds"};
-  const Recording a = run_dds(sets, "closed-loop-cyclone");
+// The default vendor is Cyclone DDS (the tests above, read over Fast DDS); here the whole
+// graph on Fast DDS, read over Cyclone: the same figures as the harness to the last bit.
+TEST(ClosedLoop, OnFastDdsLockstepIsBitIdenticalToTheHarness) {
+  const std::vector<std::string> sets{"duration_s=2", "dds.vendor=fastdds"};
+  const Recording a = run_dds(sets, "closed-loop-fastdds", ut::source_dir() / "deploy/scenarios/grasp.yaml",
+                              ud::Vendor::kCyclonedds);
   ASSERT_EQ(a.compose_exit, 0);
   EXPECT_EQ(a.summary.value("deterministic", false), true);
   EXPECT_EQ(a.summary.value("degraded_steps", -1), 0);
@@ -172,7 +173,7 @@ TEST(ClosedLoop, OnCycloneDdsLockstepIsBitIdenticalToTheHarness) {
 }
 
 // The shipped mixed graph: plant and recorder on Cyclone, the loop nodes on Fast DDS (this test
-// reads it over Cyclone).
+// reads it over Cyclone too).
 TEST(ClosedLoop, MixedVendorGraphIsBitIdenticalToTheHarness) {
   const fs::path file = ut::source_dir() / "deploy/scenarios/grasp-mixed.yaml";
   const std::vector<std::string> sets{"duration_s=2"};

@@ -37,8 +37,7 @@ uvms::Gains message(uvms::control::GainSet g, std::uint64_t seq, std::uint32_t i
 TEST(Gains, BadMessagesAreRejectedAndCountedAGoodOneSwitchesAfterTheDelay) {
   ut::DomainLease lease;
   const auto dir = ut::fresh_dir("gains");
-  ud::Participant p({.domain = lease.domain(), .profiles_file = ut::profiles_file(),
-                     .name = "gains-test"});
+  ud::Participant p(ut::participant_options(lease.domain(), "gains-test"));
   ud::Writer<uvms::Gains> w(p, ud::topics::kGains);
   ud::Reader<uvms::Command> commands(p, ud::topics::kCommand,
                                      ud::topics::kCommand.reader_all_profile);

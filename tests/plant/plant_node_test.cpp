@@ -96,7 +96,7 @@ PlantRun run_plant(const fs::path& dir, int domain, const fs::path& scenario,
                    const std::vector<std::string>& sets,
                    const std::function<bool(std::uint64_t)>& answer, const Peers& peers = {}) {
   PlantRun r;
-  ud::Participant p({.domain = domain, .profiles_file = ut::profiles_file(), .name = "plant_test"});
+  ud::Participant p(ut::participant_options(domain, "plant_test"));
   ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
   ud::Reader<uvms::Truth> truths(p, ud::topics::kTruth, ud::topics::kTruth.reader_all_profile);
   ud::Reader<uvms::Health> health(p, ud::topics::kHealth, ud::topics::kHealth.reader_all_profile);

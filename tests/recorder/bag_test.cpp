@@ -436,8 +436,7 @@ struct Received {
 Received play_to_reader(const fs::path& path, const std::vector<std::string>& extra,
                         std::size_t expected, const fs::path& dir) {
   ut::DomainLease lease;
-  ud::Participant p(
-      {.domain = lease.domain(), .profiles_file = ut::profiles_file(), .name = "bag_test"});
+  ud::Participant p(ut::participant_options(lease.domain(), "bag_test"));
   ud::Reader<uvms::State> reader(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
   std::vector<std::string> argv{(ut::bin_dir() / "uvms-bag").string(),
                                 "play",
@@ -518,8 +517,7 @@ TEST(BagPlay, RateZeroDeliversEveryTopicIncludingTheLatchedOnes) {
   const auto dir = ut::fresh_dir("bag-playmix");
   write_mixed(dir / "run.db");
   ut::DomainLease lease;
-  ud::Participant p(
-      {.domain = lease.domain(), .profiles_file = ut::profiles_file(), .name = "bag_test"});
+  ud::Participant p(ut::participant_options(lease.domain(), "bag_test"));
   // Per topic: the received samples, serialized again.
   std::map<std::string, std::vector<std::vector<std::uint8_t>>> got;
   std::mutex m;

@@ -27,7 +27,7 @@ std::filesystem::path cyclone_config_file() { return source_dir() / "deploy/qos/
 
 std::string test_vendor_name() {
   const char* v = std::getenv("UVMS_DDS_VENDOR");
-  if (v == nullptr || *v == '\0') return "fastdds";
+  if (v == nullptr || *v == '\0') return "cyclonedds";
   const std::string name = v;
   if (name != "fastdds" && name != "cyclonedds") {
     std::fprintf(stderr, "UVMS_DDS_VENDOR='%s': expected fastdds or cyclonedds\n", v);

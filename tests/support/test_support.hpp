@@ -22,7 +22,7 @@ std::filesystem::path profiles_file();
 std::filesystem::path cyclone_config_file();
 
 /// The vendor the graph tests run on: $UVMS_DDS_VENDOR (tests/deploy/CMakeLists.txt registers
-/// the fault and recording tests once per vendor), else Fast DDS.
+/// the fault and recording tests once per vendor), else Cyclone DDS, the default vendor.
 std::string test_vendor_name();
 /// The same as the dds/ enum, for the test's own participant.
 inline uvms::dds::Vendor test_vendor() {
