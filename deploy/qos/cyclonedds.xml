@@ -30,10 +30,12 @@
       <LeaseDuration>10s</LeaseDuration>
     </Discovery>
     <Internal>
-      <!-- As the Fast DDS stream writers' 5 ms heartbeat and the readers' immediate response:
-           the lockstep plant waits for acknowledgements every 500 steps, and with Cyclone's
-           100 ms default (readers answer within 10 ms) each wait took about a heartbeat. -->
-      <HeartbeatInterval min="1ms" minsched="5ms" max="100ms">5ms</HeartbeatInterval>
+      <!-- Heartbeats every 1 ms while data is unacknowledged, and readers that answer at once:
+           the lockstep plant waits for acknowledgements every 500 steps, and each wait takes
+           about a heartbeat (with Cyclone's 100 ms default a step took 400 us). Measured on
+           the lockstep grasp (bench/README.md, DDS vendors): RTF 8.3-8.4 at 5 ms, 8.9-9.1 at
+           2 ms, 9.3 at 1 ms, 6.0 at 20 ms. (Fast DDS does worse at 1 ms than at its 5 ms.) -->
+      <HeartbeatInterval min="1ms" minsched="1ms" max="100ms">1ms</HeartbeatInterval>
       <AckDelay>0ms</AckDelay>
       <SocketReceiveBufferSize min="4MB"/>
       <SocketSendBufferSize min="1MB"/>
