@@ -48,8 +48,8 @@ struct Side {
     const std::string config = "file://" + std::filesystem::absolute(o.cyclone_config).string();
     check(domain = dds_create_domain(static_cast<dds_domainid_t>(o.domain), config.c_str()),
           "dds_create_domain");
-    check(participant = dds_create_participant(static_cast<dds_domainid_t>(o.domain), nullptr,
-                                               nullptr),
+    check(participant =
+              dds_create_participant(static_cast<dds_domainid_t>(o.domain), nullptr, nullptr),
           "dds_create_participant");
     check(out_topic = dds_create_topic(participant, &uvms_State_desc, out_name, nullptr, nullptr),
           "dds_create_topic");
@@ -176,8 +176,8 @@ int run_ping(const uvms::bench::Options& o) {
   side.make_reader(l);
   dds_delete_listener(l);
   if (!side.wait_matched(o.match_timeout_s)) {
-    std::fprintf(stderr, "raw-cyclone ping: no pong matched on domain %d within %.0f s\n",
-                 o.domain, o.match_timeout_s);
+    std::fprintf(stderr, "raw-cyclone ping: no pong matched on domain %d within %.0f s\n", o.domain,
+                 o.match_timeout_s);
     return 1;
   }
   // The same sample as the other binaries, as the idlc struct.
@@ -195,8 +195,8 @@ int run_ping(const uvms::bench::Options& o) {
   s.energy = cpp.energy();
   uvms::bench::Recorder rec(o, "raw-cyclone");
   uvms::bench::Pacer pacer(o.rate_hz);
-  const auto reply_timeout = std::chrono::duration_cast<Clock::duration>(
-      uvms::bench::seconds(o.reply_timeout_s));
+  const auto reply_timeout =
+      std::chrono::duration_cast<Clock::duration>(uvms::bench::seconds(o.reply_timeout_s));
   const std::uint64_t total = o.warmup + o.count;
   const auto t_start = Clock::now();
   for (std::uint64_t i = 0; i < total; ++i) {

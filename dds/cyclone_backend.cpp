@@ -280,9 +280,8 @@ class CycloneReader final : public ReaderImpl {
     const EndpointQos eq = p.qos(profile, false);
     keep_last_ = !eq.keep_all;
     // The queue holds what the history would: depth samples (keep last), else up to kMaxQueue.
-    const std::size_t capacity =
-        std::clamp<std::size_t>(keep_last_ ? static_cast<std::size_t>(eq.depth) : kMaxQueue, 1,
-                                kMaxQueue);
+    const std::size_t capacity = std::clamp<std::size_t>(
+        keep_last_ ? static_cast<std::size_t>(eq.depth) : kMaxQueue, 1, kMaxQueue);
     slots_.resize(capacity * type_.c_size);
     scratch_.resize(type_.c_size);
     queue_.resize(capacity);

@@ -62,11 +62,20 @@ class Channel {
   TopicStats stats;
 };
 
+// A stream's samples from its first on: stream_reader_history asks the writer for what it sent
+// before this reader had matched it (deploy/qos/fastdds_profiles.xml); latched topics have
+// their own history already.
+template <class T>
+std::string_view whole_stream_profile(const ud::TopicSpec<T>& spec) {
+  return spec.writer_profile == "stream_writer" ? std::string_view("stream_reader_history")
+                                                : spec.reader_all_profile;
+}
+
 template <class T>
 class TypedChannel : public Channel {
  public:
   TypedChannel(ud::Participant& p, const ud::TopicSpec<T>& spec, std::int64_t topic_id)
-      : reader_(p, spec, spec.reader_all_profile), topic_id_(topic_id) {
+      : reader_(p, spec, whole_stream_profile(spec)), topic_id_(topic_id) {
     name = std::string(spec.name);
   }
   std::size_t drain(uvms::bag::BagWriter& bag) override {

@@ -48,7 +48,13 @@
   </participant>
 
   <!-- The 1 kHz streams (state, command, estimate, reference, truth). The writer keeps one
-       second of history for a slow reader such as the recorder. -->
+       second of history for a slow reader such as the recorder, and offers it to readers that
+       match late (TRANSIENT_LOCAL): a writer that has matched a reader may send before that
+       reader has matched the writer, and the reader then drops those samples. Across vendors
+       this lost the first samples (a Cyclone recorder missed 700 of 2000 Fast DDS commands,
+       a Cyclone reader the first of 5000 samples). The recorder's readers (stream_reader_history)
+       request the history; every other reader stays VOLATILE and gets none (a restarted
+       optimiser given 1000 old samples did not recover in the fault test). -->
   <data_writer profile_name="stream_writer">
     <topic>
       <historyQos>
@@ -68,7 +74,7 @@
         <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
       </reliability>
       <durability>
-        <kind>VOLATILE</kind>
+        <kind>TRANSIENT_LOCAL</kind>
       </durability>
     </qos>
     <!-- A short heartbeat lets readers acknowledge quickly: the lockstep plant waits for
@@ -102,8 +108,9 @@
     <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
   </data_reader>
 
-  <!-- Readers that must see every sample (recorder, tests): KEEP_ALL, so a full history
-       withholds acknowledgement instead of dropping. -->
+  <!-- Readers that must see every sample the loop needs (observer, controller and optimiser in
+       lockstep, tests): KEEP_ALL, so a full history withholds acknowledgement instead of
+       dropping. -->
   <data_reader profile_name="stream_reader_all">
     <topic>
       <historyQos>
@@ -119,6 +126,31 @@
     <qos>
       <reliability><kind>RELIABLE</kind></reliability>
       <durability><kind>VOLATILE</kind></durability>
+    </qos>
+    <times>
+      <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+    </times>
+    <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+  </data_reader>
+
+  <!-- uvms/gains: the latest gains of every optimiser instance survive for a late joiner. -->
+  <!-- The recorder's and the tests' readers of a whole stream: the same, and TRANSIENT_LOCAL,
+       so that what the writer sent before this reader had matched it still arrives. -->
+  <data_reader profile_name="stream_reader_history">
+    <topic>
+      <historyQos>
+        <kind>KEEP_ALL</kind>
+      </historyQos>
+      <resourceLimitsQos>
+        <max_samples>160000</max_samples>
+        <max_instances>32</max_instances>
+        <max_samples_per_instance>5000</max_samples_per_instance>
+        <allocated_samples>1000</allocated_samples>
+      </resourceLimitsQos>
+    </topic>
+    <qos>
+      <reliability><kind>RELIABLE</kind></reliability>
+      <durability><kind>TRANSIENT_LOCAL</kind></durability>
     </qos>
     <times>
       <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>

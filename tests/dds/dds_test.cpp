@@ -104,7 +104,10 @@ TEST_P(CrossVendor, ReliableStreamOf5000SamplesAt1kHzArrivesCompleteAndInOrder) 
   ut::DomainLease lease;
   const auto dir = ut::fresh_dir("stream");
   ud::Participant p(options(lease.domain(), local));
-  ud::Reader<uvms::State> r(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
+  // The recorder's profile: the writer waits for one matched reader, but this reader may match
+  // the writer later (across vendors, under load: the first sample was lost with
+  // stream_reader_all); the writer's history fills that in.
+  ud::Reader<uvms::State> r(p, ud::topics::kState, "stream_reader_history");
   constexpr std::uint64_t kCount = 5000;
   ut::ChildProcess peer({(ut::bin_dir() / "dds_peer").string(), "stream",
                          std::to_string(lease.domain()), ut::profiles_file().string(),

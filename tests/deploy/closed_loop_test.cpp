@@ -44,9 +44,10 @@ Recording run_dds(const std::vector<std::string>& sets, const std::string& tag,
                      .profiles_file = ut::profiles_file(),
                      .cyclone_config_file = ut::cyclone_config_file(),
                      .name = "closed-loop-test"});
-  ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
-  ud::Reader<uvms::Command> commands(p, ud::topics::kCommand,
-                                     ud::topics::kCommand.reader_all_profile);
+  // Every state and command from the first (the recorder's profile: the writers' history
+  // covers what they sent before this reader had matched them).
+  ud::Reader<uvms::State> states(p, ud::topics::kState, "stream_reader_history");
+  ud::Reader<uvms::Command> commands(p, ud::topics::kCommand, "stream_reader_history");
   ud::Reader<uvms::Gains> gains(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile);
   std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(), "up",
                                 scenario.string(),
