@@ -397,10 +397,12 @@ bool deserialize(TypeFactory type, const std::uint8_t* data, std::size_t size, v
   }
 }
 
+namespace {
 std::chrono::nanoseconds to_ns(const eprosima::fastrtps::Duration_t& d) {
   if (d == eprosima::fastrtps::c_TimeInfinite) return std::chrono::nanoseconds(0);
   return std::chrono::seconds(d.seconds) + std::chrono::nanoseconds(d.nanosec);
 }
+}  // namespace
 
 EndpointQos read_endpoint_qos(const std::filesystem::path& file, std::string_view profile,
                               bool writer) {

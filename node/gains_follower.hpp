@@ -60,13 +60,19 @@ class GainsFollower {
   template <class Stop>
   std::optional<control::GainSet> wait_and_select(std::uint64_t n, Stop stop) {
     const auto since = Clock::now();
+    wait_for_period(n, since, stop, [this] { reader_.wait(std::chrono::milliseconds(100)); });
+    return finish(n, since, Clock::now());
+  }
+  /// The wait of wait_and_select without the finish: drains until period n is complete or
+  /// given up on (keep_waiting) or stop(); wait() blocks up to 100 ms on reader() (a consumer
+  /// that holds a lock releases it there).
+  template <class Stop, class Wait>
+  void wait_for_period(std::uint64_t n, Clock::time_point since, Stop stop, Wait wait) {
     for (;;) {
       drain();
-      const auto now = Clock::now();
-      if (stop() || !keep_waiting(n, since, now)) break;
-      reader_.wait(std::chrono::milliseconds(100));
+      if (stop() || !keep_waiting(n, since, Clock::now())) return;
+      wait();
     }
-    return finish(n, since, Clock::now());
   }
   /// Realtime: the feasible message with the newest state_seq (GainsBook::take_newest).
   std::optional<control::GainSet> take_newest();

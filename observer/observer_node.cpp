@@ -192,13 +192,13 @@ int run(un::NodeRuntime& rt) {
       const auto since = Clock::now();
       if (obs.started()) {
         if (const auto n = gains.switching_at(st.seq())) {
-          for (;;) {
-            gains.drain();
-            if (rt.stop_requested() || !gains.keep_waiting(*n, since, Clock::now())) break;
-            lk.unlock();
-            gains.reader().wait(100ms);
-            lk.lock();
-          }
+          gains.wait_for_period(
+              *n, since, [&] { return rt.stop_requested(); },
+              [&] {
+                lk.unlock();
+                gains.reader().wait(100ms);
+                lk.lock();
+              });
         }
       }
       queue.pop_front();
