@@ -13,6 +13,7 @@ option(UVMS_WERROR "Treat warnings as errors (CI preset)" OFF)
 option(UVMS_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(UVMS_BUILD_TESTS "Build the unit and integration tests" ON)
 option(UVMS_BUILD_BENCH "Build the benchmarks" ON)
+option(UVMS_FUZZ "Build the libFuzzer targets only (clang; bench/fuzz.sh)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -50,7 +51,9 @@ add_subdirectory(sim)
 add_subdirectory(recorder)
 add_subdirectory(deploy)
 
-if(UVMS_BUILD_TESTS)
+if(UVMS_FUZZ)
+  add_subdirectory(tests/fuzz)  # the libFuzzer builds of the targets, nothing else of tests/
+elseif(UVMS_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(tests)

@@ -29,6 +29,8 @@ inline constexpr std::size_t kMaxProcessNameLength = 31;
 
 enum class Clock { kLockstep, kRealtime };
 enum class DdsVendor { kFastdds, kCyclonedds };
+/// dds.security: off, or on (DDS Security from dds.security_dir).
+enum class Security { kOff, kOn };
 /// A process entry's vendor: the graph's (dds.vendor) unless named.
 enum class ProcessVendor { kDefault, kFastdds, kCyclonedds };
 enum class RestartPolicy { kNever, kOnFailure };
@@ -42,6 +44,10 @@ struct EnumTraits<Clock> {
 template <>
 struct EnumTraits<DdsVendor> {
   static constexpr std::array<std::string_view, 2> kNames{"fastdds", "cyclonedds"};
+};
+template <>
+struct EnumTraits<Security> {
+  static constexpr std::array<std::string_view, 2> kNames{"off", "on"};
 };
 template <>
 struct EnumTraits<ProcessVendor> {
@@ -72,6 +78,11 @@ struct DdsConfig {
   std::string participant_profile = "uvms_participant";
   double liveness_timeout_s = 2.0;
   double discovery_timeout_s = 10.0;
+  // DDS Security (DESIGN.md section 10.5): every participant authenticates with its identity in
+  // security_dir (uvms-compose security init), data and discovery are encrypted, and each
+  // node may write only its own topics.
+  Security security = Security::kOff;
+  std::string security_dir{};  ///< relative: to the current directory
 
   bool operator==(const DdsConfig&) const = default;
 };
@@ -103,6 +114,12 @@ void Visit(Archive& a, DdsConfig& s) {
            .max = 600,
            .min_exclusive = true,
            .help = "wall-clock time to wait for required peers to appear"});
+  a.Field("security", s.security,
+          {.help = "DDS Security on: authentication, encryption and per-node permissions from "
+                   "security_dir; one vendor for the whole graph"});
+  a.Field("security_dir", s.security_dir,
+          {.help = "the folder uvms-compose security init made (relative: to the current "
+                   "directory)"});
 }
 
 /// `realtime:` the phase-aligned fixed-rate loops of clock: realtime (DESIGN.md section 10.3).

@@ -70,7 +70,8 @@ class ControllerNode {
         instances_(uvms::lockstep::gains_instances(s_)),
         estimate_max_age_(
             static_cast<std::uint64_t>(std::llround(s_.dds.liveness_timeout_s / dt_))),
-        gains_(s_, rt.participant()),
+        gains_(s_, rt.participant(), rt.intake().gate(ud::topics::kGains),
+               rt.intake().gate(ud::topics::kHealth)),
         commands_(rt.participant(), ud::topics::kCommand, {}, un::stream_deadline(s_)),
         references_(rt.participant(), ud::topics::kReference) {
     cmd_.vehicle(s_.vehicle);
@@ -80,7 +81,8 @@ class ControllerNode {
     // stall the observer's reliable writer.
     if (uses_estimate_) {
       estimates_.emplace(rt.participant(), ud::topics::kEstimate,
-                         ud::topics::kEstimate.reader_all_profile, un::stream_deadline(s_));
+                         ud::topics::kEstimate.reader_all_profile, un::stream_deadline(s_),
+                         rt.intake().gate(ud::topics::kEstimate));
     }
   }
 
@@ -101,11 +103,12 @@ class ControllerNode {
       states_.emplace(
           rt_.participant(), ud::topics::kState,
           std::function<void(const uvms::State&)>([this](const uvms::State& st) { on_state(st); }),
-          ud::topics::kState.reader_all_profile);
+          ud::topics::kState.reader_all_profile, ud::EndpointOptions{},
+          rt_.intake().gate(ud::topics::kState));
       lockstep();
     } else {
       states_.emplace(rt_.participant(), ud::topics::kState, ud::topics::kState.reader_all_profile,
-                      un::stream_deadline(s_));
+                      un::stream_deadline(s_), rt_.intake().gate(ud::topics::kState));
       realtime();
     }
     commands_.wait_for_acknowledgments(1s);
@@ -118,8 +121,8 @@ class ControllerNode {
  private:
   // Health: the samples refused so far, gains and estimates.
   void note_rejected() {
-    rt_.health().rejected_samples =
-        estimates_book_.rejected() + (controller_ ? controller_->stats().gains_rejected : 0);
+    rt_.health().rejected_samples = rt_.intake().rejected() + estimates_book_.rejected() +
+                                    (controller_ ? controller_->stats().gains_rejected : 0);
   }
 
   void drain_estimates() {
@@ -151,6 +154,7 @@ class ControllerNode {
         e = estimates_book_.for_state(k);
       }
       if (e != nullptr) {
+        estimate_stale_ = false;
         if (estimate_lost_) {
           estimate_lost_ = false;
           rt_.health().set_state(uvms::NODE_RUNNING, "estimates back");
@@ -161,13 +165,19 @@ class ControllerNode {
       if (now >= deadline || rt_.stop_requested()) break;
       estimates_->wait(std::min<Clock::duration>(deadline - now, 100ms));
     }
-    if (!estimate_lost_) {
-      estimate_lost_ = true;
-      rt_.health().set_state(uvms::NODE_DEGRADED, "no uvms/estimate: running with tau_c = 0");
+    // Estimate k-1 is missing (late, or refused): the last valid one, while it is younger than
+    // dds.liveness_timeout_s in states; then none, tau_c = 0 (the harness's rule too).
+    const Vec12* last = estimates_book_.for_state_realtime(k, estimate_max_age_).tau_c;
+    if (!estimate_lost_ || estimate_stale_ != (last != nullptr)) {
+      rt_.health().set_state(uvms::NODE_DEGRADED,
+                             last ? "uvms/estimate late: running on the last valid one"
+                                  : "no uvms/estimate: running with tau_c = 0");
     }
+    estimate_lost_ = true;
     ++degraded_steps_;
     rt_.health().stale_inputs = degraded_steps_;
-    return nullptr;
+    estimate_stale_ = last != nullptr;
+    return last;
   }
 
   // Without optimiser instances: offers every gains message received to the controller
@@ -258,7 +268,7 @@ class ControllerNode {
     const auto status = uvms::lockstep::command_status(out, uses_estimate_, estimate == nullptr, st.seq());
     std::uint32_t flags = 0;
     if (status.saturated) flags |= uvms::kCommandSaturated;
-    if (status.degraded) flags |= uvms::kCommandDegraded;
+    if (status.degraded || estimate_stale_) flags |= uvms::kCommandDegraded;
     if (status.no_estimate) flags |= uvms::kCommandNoEstimate;
     if (status.invalid) flags |= uvms::kCommandInvalid;
     cmd_.seq(st.seq());
@@ -507,6 +517,7 @@ class ControllerNode {
   uvms::Command cmd_;
   uvms::Reference ref_;
   bool estimate_lost_ = false;
+  bool estimate_stale_ = false;  // lockstep: this answer uses an older estimate than k-1
   std::uint64_t degraded_steps_ = 0;
   // Realtime: the loop's figures.
   un::RateLoopStats loop_stats_{};

@@ -1,6 +1,6 @@
 # uvms_dds: the vendor-neutral typed DDS layer with its Fast DDS and Cyclone DDS backends,
 # signal handling shared by every node, and the uvms-topic tool.
-add_library(uvms_dds STATIC endpoint.cpp fastdds_backend.cpp cyclone_backend.cpp signals.cpp
+add_library(uvms_dds STATIC endpoint.cpp security.cpp fastdds_backend.cpp cyclone_backend.cpp signals.cpp
                             profiles.cpp)
 target_include_directories(uvms_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(uvms_dds PRIVATE UVMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

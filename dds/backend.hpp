@@ -11,6 +11,8 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -88,6 +90,44 @@ class ReaderImpl {
   virtual std::uint64_t deadline_missed() const = 0;
 };
 
+// Remote participants' USER_DATA by GUID prefix, kept by each backend's discovery.
+class PeerUserData {
+ public:
+  using Prefix = std::array<std::uint8_t, 12>;
+  static Prefix prefix_of(const Guid& g) {
+    Prefix p{};
+    std::copy(g.begin(), g.begin() + 12, p.begin());
+    return p;
+  }
+  void set(const Prefix& p, std::string data) {
+    std::lock_guard lk(m_);
+    for (auto& [k, v] : peers_) {
+      if (k == p) {
+        v = std::move(data);
+        return;
+      }
+    }
+    peers_.emplace_back(p, std::move(data));
+  }
+  void erase(const Prefix& p) {
+    std::lock_guard lk(m_);
+    peers_.erase(std::remove_if(peers_.begin(), peers_.end(),
+                                [&](const auto& e) { return e.first == p; }),
+                 peers_.end());
+  }
+  std::optional<std::string> find(const Prefix& p) const {
+    std::lock_guard lk(m_);
+    for (const auto& [k, v] : peers_) {
+      if (k == p) return v;
+    }
+    return std::nullopt;
+  }
+
+ private:
+  mutable std::mutex m_;
+  std::vector<std::pair<Prefix, std::string>> peers_;
+};
+
 class ParticipantImpl {
  public:
   explicit ParticipantImpl(const Participant::Options& o) : options_(o) {}
@@ -99,6 +139,7 @@ class ParticipantImpl {
                                   std::function<void(ReaderImpl&)> on_data,
                                   const EndpointOptions& options) = 0;
   virtual std::vector<Participant::DiscoveredTopic> discovered_topics() const = 0;
+  virtual std::optional<std::string> peer_user_data(const Guid& endpoint) const = 0;
 
   void add(Waitable* w) {
     std::lock_guard lk(waitables_m_);

@@ -22,6 +22,7 @@
 #include <unordered_map>
 
 #include "dds/backend.hpp"
+#include "dds/security.hpp"
 #include "uvms_cyclone.hpp"
 
 namespace uvms::dds::detail {
@@ -132,6 +133,28 @@ class CycloneParticipant final : public ParticipantImpl {
     domains().acquire(o.domain, domain_config(o.cyclone_config_file));
     std::unique_ptr<dds_qos_t, QosDeleter> q(dds_create_qos());
     dds_qset_entity_name(q.get(), o.name.c_str());
+    if (!o.user_data.empty()) dds_qset_userdata(q.get(), o.user_data.data(), o.user_data.size());
+    if (!o.security_dir.empty()) {
+      // All fifteen are required (a missing one fails without a message). The Debian build
+      // finds the plugin libraries by these names in its own folder.
+      const SecurityFiles f = security_files(o.security_dir, o.security_identity);
+      auto set = [&](const char* k, const std::string& v) { dds_qset_prop(q.get(), k, v.c_str()); };
+      set("dds.sec.auth.library.path", "dds_security_auth");
+      set("dds.sec.auth.library.init", "init_authentication");
+      set("dds.sec.auth.library.finalize", "finalize_authentication");
+      set("dds.sec.crypto.library.path", "dds_security_crypto");
+      set("dds.sec.crypto.library.init", "init_crypto");
+      set("dds.sec.crypto.library.finalize", "finalize_crypto");
+      set("dds.sec.access.library.path", "dds_security_ac");
+      set("dds.sec.access.library.init", "init_access_control");
+      set("dds.sec.access.library.finalize", "finalize_access_control");
+      set("dds.sec.auth.identity_ca", file_uri(f.ca));
+      set("dds.sec.auth.identity_certificate", file_uri(f.certificate));
+      set("dds.sec.auth.private_key", file_uri(f.key));
+      set("dds.sec.access.permissions_ca", file_uri(f.ca));
+      set("dds.sec.access.governance", file_uri(f.governance));
+      set("dds.sec.access.permissions", file_uri(f.permissions));
+    }
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(o.domain), q.get(), nullptr);
     if (participant_ < 0) {
       domains().release(o.domain);
@@ -139,6 +162,8 @@ class CycloneParticipant final : public ParticipantImpl {
                      std::to_string(o.domain) + ": " + why(participant_));
     }
     dds_get_guid(participant_, &guid_);
+    participants_ =
+        dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr);
     if (o.track_discovery) {
       publications_ =
           dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
@@ -186,6 +211,31 @@ class CycloneParticipant final : public ParticipantImpl {
     return out;
   }
 
+  std::optional<std::string> peer_user_data(const Guid& g) const override {
+    if (std::equal(g.begin(), g.begin() + 12, std::begin(guid_.v))) return options_.user_data;
+    if (participants_ <= 0) return std::nullopt;
+    constexpr int kMax = 256;
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    std::lock_guard lk(peers_m_);  // one loan at a time
+    const int n = dds_read(participants_, samples, infos, kMax, kMax);
+    std::optional<std::string> out;
+    for (int i = 0; i < n && !out; ++i) {
+      const auto* e = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
+      if (!infos[i].valid_data || infos[i].instance_state != DDS_IST_ALIVE) continue;
+      if (!std::equal(g.begin(), g.begin() + 12, std::begin(e->key.v))) continue;
+      void* value = nullptr;
+      size_t size = 0;
+      out.emplace();
+      if (e->qos != nullptr && dds_qget_userdata(e->qos, &value, &size) && value != nullptr) {
+        out->assign(static_cast<const char*>(value), size);
+      }
+      dds_free(value);
+    }
+    if (n > 0) dds_return_loan(participants_, samples, n);
+    return out;
+  }
+
   dds_entity_t topic(const TopicKey& key) {
     std::lock_guard lk(m_);
     const std::string name(key.topic);
@@ -209,6 +259,8 @@ class CycloneParticipant final : public ParticipantImpl {
 
  private:
   dds_guid_t guid_{};
+  dds_entity_t participants_ = 0;  // DCPSParticipant: the peers' USER_DATA
+  mutable std::mutex peers_m_;
   dds_entity_t publications_ = 0;
   dds_entity_t subscriptions_ = 0;
   std::mutex m_;
@@ -344,7 +396,6 @@ class CycloneReader final : public ReaderImpl {
   }
   std::uint64_t lost() const override { return lost_; }
   std::uint64_t deadline_missed() const override { return deadline_missed_; }
-
  private:
   // The receive queue: the listener takes every sample as it is delivered (on the receive
   // thread) into a preallocated ring of idlc structs, stamped with its reception time, which
@@ -395,12 +446,16 @@ class CycloneReader final : public ReaderImpl {
     return true;
   }
 
-  std::array<std::uint8_t, 16> writer_guid(dds_instance_handle_t h) {
-    if (auto it = guids_.find(h); it != guids_.end()) return it->second;
-    std::array<std::uint8_t, 16> g{};
+  Guid writer_guid(dds_instance_handle_t h) {
+    {
+      std::lock_guard lk(guids_m_);
+      if (auto it = guids_.find(h); it != guids_.end()) return it->second;
+    }
+    Guid g{};
     if (dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader(), h)) {
       std::copy(std::begin(e->key.v), std::end(e->key.v), g.begin());
       dds_builtintopic_free_endpoint(e);
+      std::lock_guard lk(guids_m_);
       guids_.emplace(h, g);  // an unknown writer stays uncached: asked again next time
     }
     return g;
@@ -452,7 +507,8 @@ class CycloneReader final : public ReaderImpl {
   std::mutex dispatch_m_;
   std::atomic<dds_entity_t> reader_{0};
   dds_entity_t any_ = 0;
-  std::unordered_map<dds_instance_handle_t, std::array<std::uint8_t, 16>> guids_;
+  std::mutex guids_m_;
+  std::unordered_map<dds_instance_handle_t, Guid> guids_;
   std::atomic<std::size_t> matched_{0};
   std::atomic<std::uint64_t> lost_{0};
   std::atomic<std::uint64_t> deadline_missed_{0};

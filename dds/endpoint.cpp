@@ -62,5 +62,8 @@ const Participant::Options& Participant::options() const { return impl_->options
 std::vector<Participant::DiscoveredTopic> Participant::discovered_topics() const {
   return impl_->discovered_topics();
 }
+std::optional<std::string> Participant::peer_user_data(const Guid& endpoint) const {
+  return impl_->peer_user_data(endpoint);
+}
 
 }  // namespace uvms::dds

@@ -17,7 +17,7 @@ namespace uvms::dds {
 
 /// What DDS says about one received sample (the recorder keeps it with the payload).
 struct SampleMeta {
-  std::array<std::uint8_t, 16> writer{};  ///< writer GUID: 12-byte prefix + 4-byte entity id
+  Guid writer{};                          ///< writer GUID: 12-byte prefix + 4-byte entity id
   std::uint64_t sequence = 0;             ///< the writer's DDS sequence number (1, 2, ...)
   std::int64_t source_ns = 0;             ///< source timestamp (writer's clock, ns since 1970)
   std::int64_t reception_ns = 0;          ///< reception timestamp (reader's clock)
@@ -129,6 +129,12 @@ class Writer {
   std::uint64_t failed_ = 0;
 };
 
+/// Decides at take time whether a received sample reaches the node (node/intake.hpp): false
+/// drops it, and the gate counts why. Runs on the taking thread (the receive thread for
+/// callback readers); must not block.
+template <class T>
+using Gate = std::function<bool(const T&, const SampleMeta&)>;
+
 /// Receives samples of T on one topic. Takes never block; wait() blocks until data, a
 /// timeout (wall clock) or the participant's shutdown.
 ///
@@ -141,29 +147,39 @@ template <class T>
 class Reader {
  public:
   /// profile: XML data_reader profile; empty = the topic's control-loop default.
+  /// gate: every sample passes it before any take returns it (none: all pass).
   Reader(Participant& p, const TopicSpec<T>& spec, std::string_view profile = {},
-         const EndpointOptions& options = {})
-      : impl_(detail::make_reader(p, detail::key_of(spec),
+         const EndpointOptions& options = {}, Gate<T> gate = {})
+      : gate_(std::move(gate)),
+        impl_(detail::make_reader(p, detail::key_of(spec),
                                   profile.empty() ? spec.reader_profile : profile, {},
                                   options)) {}
 
   /// Callback reader: on_sample(const T&) runs on the receive thread for every valid sample.
   Reader(Participant& p, const TopicSpec<T>& spec, std::function<void(const T&)> on_sample,
-         std::string_view profile = {}, const EndpointOptions& options = {})
-      : on_sample_(std::move(on_sample)),
+         std::string_view profile = {}, const EndpointOptions& options = {}, Gate<T> gate = {})
+      : gate_(std::move(gate)),
+        on_sample_(std::move(on_sample)),
         impl_(detail::make_reader(p, detail::key_of(spec),
                                   profile.empty() ? spec.reader_profile : profile,
                                   [this](detail::ReaderImpl& r) {
-                                    while (detail::take_next(r, &callback_scratch_)) {
+                                    // r, not impl_: this can run before impl_ is set.
+                                    while (take(r, callback_scratch_, gate_meta_)) {
                                       on_sample_(callback_scratch_);
                                     }
                                   },
                                   options)) {}
 
   /// Takes the oldest unread valid sample into out; false when there is none.
-  bool take_next(T& out) { return detail::take_next(*impl_, &out); }
+  bool take_next(T& out) {
+    if (!gate_) return detail::take_next(*impl_, &out);
+    return take(*impl_, out, gate_meta_);
+  }
   /// The same, with the sample's DDS metadata (writer, sequence number, timestamps).
-  bool take_next(T& out, SampleMeta& meta) { return detail::take_next(*impl_, &out, meta); }
+  bool take_next(T& out, SampleMeta& meta) {
+    if (!gate_) return detail::take_next(*impl_, &out, meta);
+    return take(*impl_, out, meta);
+  }
 
   /// Drains the reader and keeps the newest valid sample in out; false if there was none
   /// (out untouched).
@@ -196,7 +212,23 @@ class Reader {
   std::uint64_t deadline_missed() const { return detail::deadline_missed(*impl_); }
 
  private:
+  // The next sample that passes the gate (all, without one). Through a scratch sample, so that
+  // a refused one leaves `out` as it was.
+  bool take(detail::ReaderImpl& r, T& out, SampleMeta& meta) {
+    if (!gate_) return detail::take_next(r, &out);  // the callback path: no metadata needed
+    while (detail::take_next(r, &gate_scratch_, meta)) {
+      if (gate_(gate_scratch_, meta)) {
+        out = gate_scratch_;
+        return true;
+      }
+    }
+    return false;
+  }
+
   // Declared before impl_: the backend (and its callbacks) is gone before these are.
+  Gate<T> gate_;
+  T gate_scratch_{};
+  SampleMeta gate_meta_{};
   std::function<void(const T&)> on_sample_;
   T callback_scratch_{};
   T scratch_{};

@@ -33,6 +33,7 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include "dds/backend.hpp"
+#include "dds/security.hpp"
 #include "uvmsPubSubTypes.h"
 
 namespace fdds = eprosima::fastdds::dds;
@@ -78,22 +79,49 @@ void load_profiles_once(const std::filesystem::path& file) {
 
 }  // namespace
 
-// Remembers remote endpoints by GUID for Participant::discovered_topics().
+namespace {
+Guid to_guid(const eprosima::fastrtps::rtps::GUID_t& g) {
+  Guid out{};
+  std::copy(std::begin(g.guidPrefix.value), std::end(g.guidPrefix.value), out.begin());
+  std::copy(std::begin(g.entityId.value), std::end(g.entityId.value), out.begin() + 12);
+  return out;
+}
+}  // namespace
+
+// Remembers remote participants' USER_DATA (Participant::peer_user_data) and, when tracking,
+// remote endpoints by GUID (Participant::discovered_topics()).
 class DiscoveryTracker : public fdds::DomainParticipantListener {
  public:
+  explicit DiscoveryTracker(bool endpoints) : endpoints_on_(endpoints) {}
   struct Endpoint {
     std::string topic;
     std::string type;
     bool writer;
   };
+  void on_participant_discovery(fdds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using S = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    const auto prefix = PeerUserData::prefix_of(to_guid(info.info.m_guid));
+    if (info.status == S::DISCOVERED_PARTICIPANT || info.status == S::CHANGED_QOS_PARTICIPANT) {
+      const auto& v = info.info.m_userData.data_vec();
+      peers_.set(prefix, std::string(v.begin(), v.end()));
+    } else {
+      peers_.erase(prefix);
+    }
+  }
+  std::optional<std::string> peer_user_data(const Guid& g) const {
+    return peers_.find(PeerUserData::prefix_of(g));
+  }
   void on_publisher_discovery(fdds::DomainParticipant*,
                               eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (!endpoints_on_) return;
     using S = eprosima::fastrtps::rtps::WriterDiscoveryInfo;
     update(info.info.guid(), info.info.topicName().to_string(), info.info.typeName().to_string(),
            true, info.status == S::DISCOVERED_WRITER || info.status == S::CHANGED_QOS_WRITER);
   }
   void on_subscriber_discovery(fdds::DomainParticipant*,
                                eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (!endpoints_on_) return;
     using S = eprosima::fastrtps::rtps::ReaderDiscoveryInfo;
     update(info.info.guid(), info.info.topicName().to_string(), info.info.typeName().to_string(),
            false, info.status == S::DISCOVERED_READER || info.status == S::CHANGED_QOS_READER);
@@ -124,6 +152,8 @@ class DiscoveryTracker : public fdds::DomainParticipantListener {
       endpoints_.erase(key.str());
     }
   }
+  bool endpoints_on_;
+  PeerUserData peers_;
   mutable std::mutex m_;
   std::map<std::string, Endpoint> endpoints_;
 };
@@ -139,11 +169,38 @@ class FastParticipant final : public ParticipantImpl {
                      o.profiles_file.string() + "'");
     }
     qos.name(o.name);
-    if (o.track_discovery) tracker_ = std::make_unique<DiscoveryTracker>();
-    participant_ =
-        factory->create_participant(static_cast<fdds::DomainId_t>(o.domain), qos, tracker_.get(),
-                                    tracker_ ? fdds::StatusMask::none() : fdds::StatusMask::all());
+    if (!o.user_data.empty()) {
+      qos.user_data().data_vec(
+          std::vector<eprosima::fastrtps::rtps::octet>(o.user_data.begin(), o.user_data.end()));
+    }
+    if (!o.security_dir.empty()) {
+      // The builtin plugins by property (a misspelt plugin name would turn security off
+      // without a word: these are the only values used).
+      const SecurityFiles f = security_files(o.security_dir, o.security_identity);
+      auto& props = qos.properties().properties();
+      auto set = [&](const char* k, const std::string& v) { props.emplace_back(k, v); };
+      set("dds.sec.auth.plugin", "builtin.PKI-DH");
+      set("dds.sec.auth.builtin.PKI-DH.identity_ca", file_uri(f.ca));
+      set("dds.sec.auth.builtin.PKI-DH.identity_certificate", file_uri(f.certificate));
+      set("dds.sec.auth.builtin.PKI-DH.private_key", file_uri(f.key));
+      set("dds.sec.access.plugin", "builtin.Access-Permissions");
+      set("dds.sec.access.builtin.Access-Permissions.permissions_ca", file_uri(f.ca));
+      set("dds.sec.access.builtin.Access-Permissions.governance", file_uri(f.governance));
+      set("dds.sec.access.builtin.Access-Permissions.permissions", file_uri(f.permissions));
+      set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    }
+    // The listener gets discovery only (mask none): every reader has a listener of its own.
+    tracker_ = std::make_unique<DiscoveryTracker>(o.track_discovery);
+    participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain), qos,
+                                               tracker_.get(), fdds::StatusMask::none());
     if (participant_ == nullptr) {
+      if (!o.security_dir.empty()) {
+        throw DdsError("cannot create a secured DDS participant '" + o.security_identity +
+                       "' on domain " + std::to_string(o.domain) + " from " +
+                       o.security_dir.string() +
+                       " (its certificate, permissions or governance was refused: check them "
+                       "with openssl smime -verify -CAfile ca.pem)");
+      }
       throw DdsError("cannot create a DDS participant on domain " + std::to_string(o.domain) +
                      " with profile '" + o.profile + "'");
     }
@@ -184,7 +241,12 @@ class FastParticipant final : public ParticipantImpl {
                           std::function<void(ReaderImpl&)> on_data,
                           const EndpointOptions& options) override;
   std::vector<Participant::DiscoveredTopic> discovered_topics() const override {
-    return tracker_ ? tracker_->topics() : std::vector<Participant::DiscoveredTopic>{};
+    return tracker_->topics();
+  }
+  std::optional<std::string> peer_user_data(const Guid& g) const override {
+    const Guid own = to_guid(participant_->guid());
+    if (std::equal(g.begin(), g.begin() + 12, own.begin())) return options_.user_data;
+    return tracker_->peer_user_data(g);
   }
 
   fdds::DomainParticipant* participant_ = nullptr;
@@ -289,10 +351,7 @@ class FastReader final : public ReaderImpl, public fdds::DataReaderListener {
   bool take_next(void* sample, SampleMeta& meta) override {
     if (!take_next(sample)) return false;
     const auto& id = info_.sample_identity;
-    std::copy(std::begin(id.writer_guid().guidPrefix.value),
-              std::end(id.writer_guid().guidPrefix.value), meta.writer.begin());
-    std::copy(std::begin(id.writer_guid().entityId.value),
-              std::end(id.writer_guid().entityId.value), meta.writer.begin() + 12);
+    meta.writer = to_guid(id.writer_guid());
     meta.sequence = id.sequence_number().to64long();
     meta.source_ns = info_.source_timestamp.to_ns();
     meta.reception_ns = info_.reception_timestamp.to_ns();

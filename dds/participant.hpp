@@ -8,7 +8,9 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +19,9 @@ namespace uvms::dds {
 namespace detail {
 class ParticipantImpl;
 }
+
+/// A DDS GUID: 12-byte participant prefix + 4-byte entity id.
+using Guid = std::array<std::uint8_t, 16>;
 
 /// The DDS implementation a participant runs on.
 enum class Vendor { kFastdds, kCyclonedds };
@@ -41,6 +46,13 @@ class Participant {
     std::string profile = "uvms_participant";  ///< Fast DDS participant profile
     std::string name = "uvms";             ///< participant name, shown in discovery
     bool track_discovery = false;          ///< remember remote endpoints (tools)
+    /// Participant USER_DATA QoS, seen by every peer in discovery: the node's identity
+    /// ("uvms run=ID role=ROLE", node/identity.hpp). Empty: none.
+    std::string user_data{};
+    /// DDS Security (DESIGN.md section 10.5): a folder made by `uvms-compose security init`
+    /// (ca.pem, governance.p7s, NAME.pem, NAME.key, NAME.permissions.p7s). Empty: no security.
+    std::filesystem::path security_dir{};
+    std::string security_identity{};  ///< NAME: this participant's certificate in security_dir
   };
 
   /// Throws DdsError with a one-line reason on failure.
@@ -66,6 +78,11 @@ class Participant {
   /// Remote topics by name; the local participant's own endpoints are excluded.
   std::vector<DiscoveredTopic> discovered_topics() const;
   const Options& options() const;
+
+  /// The USER_DATA of the remote participant that owns `endpoint` (a writer's or reader's
+  /// GUID: its 12-byte prefix is the participant's); nullopt while that participant is not
+  /// (or no longer) discovered. Not for a 1 kHz path: takes a lock, may allocate.
+  std::optional<std::string> peer_user_data(const Guid& endpoint) const;
 
   detail::ParticipantImpl& impl() { return *impl_; }
 

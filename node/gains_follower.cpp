@@ -5,14 +5,15 @@
 
 namespace uvms::node {
 
-GainsFollower::GainsFollower(const config::Scenario& s, dds::Participant& p)
+GainsFollower::GainsFollower(const config::Scenario& s, dds::Participant& p,
+                             dds::Gate<uvms::Gains> gate, dds::Gate<uvms::Health> health_gate)
     : s_(s),
       instances_(lockstep::gains_instances(s)),
       schedule_(lockstep::gains_schedule(s)),
       timeout_(std::chrono::duration_cast<Clock::duration>(dds::seconds(s.optimizer.timeout_s))),
       book_(instances_),
-      reader_(p, dds::topics::kGains, dds::topics::kGains.reader_all_profile),
-      optimizers_(p, s, nodes_running(s, "uvms-optimizer")) {}
+      reader_(p, dds::topics::kGains, dds::topics::kGains.reader_all_profile, {}, std::move(gate)),
+      optimizers_(p, s, nodes_running(s, "uvms-optimizer"), std::move(health_gate)) {}
 
 void GainsFollower::drain() {
   // Liveness matters to the lockstep wait only; realtime takes the newest, never waits.

@@ -30,7 +30,9 @@ class GainsFollower {
  public:
   using Clock = std::chrono::steady_clock;
 
-  GainsFollower(const config::Scenario& s, dds::Participant& p);
+  /// gate: the reader's (node/intake.hpp; none: every sample).
+  GainsFollower(const config::Scenario& s, dds::Participant& p, dds::Gate<uvms::Gains> gate = {},
+                dds::Gate<uvms::Health> health_gate = {});
 
   /// How many optimiser instances the consumer waits for (lockstep::gains_instances).
   int instances() const { return instances_; }

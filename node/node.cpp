@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 
 #include <atomic>
 #include <chrono>
@@ -82,14 +83,22 @@ nlohmann::json loop_metrics(const RateLoopStats& stats) {
           {"max_wake_us", static_cast<double>(stats.max_wake_ns) * 1e-3}};
 }
 
-NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario)
+NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario,
+                         std::string role)
     : args_(args), scenario_(std::move(scenario)) {
+  const char* run = std::getenv("UVMS_RUN_ID");
+  Identity self{run != nullptr ? run : "", std::move(role)};
   domain_ = config::resolve_domain(args_.domain, scenario_);
   Participant::Options o;
   o.domain = domain_;
   o.vendor = to_vendor(scenario_.dds.vendor);
   o.profile = scenario_.dds.participant_profile;
   o.name = args_.name;
+  o.user_data = to_user_data(self);
+  if (scenario_.dds.security == config::Security::kOn) {
+    o.security_dir = std::filesystem::absolute(scenario_.dds.security_dir);
+    o.security_identity = args_.name;  // the process's name: plant, optimizer-1, ...
+  }
   o.profiles_file = config::resolve_data_path(scenario_, scenario_.dds.profiles_file);
   if (o.vendor == Vendor::kCyclonedds) {
     o.cyclone_config_file = config::resolve_cyclone_config(scenario_);
@@ -97,10 +106,12 @@ NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario
   participant_ = std::make_unique<Participant>(o);
   health_ = std::make_unique<HealthPublisher>(*participant_, scenario_.vehicle, args_.name,
                                               health_period(scenario_.dds.liveness_timeout_s));
+  intake_ = std::make_unique<Intake>(*participant_, std::move(self), sample_limits(scenario_));
 }
 
 NodeRuntime::~NodeRuntime() {
   health_.reset();  // publishes NODE_STOPPING
+  intake_.reset();
   participant_.reset();
 }
 
@@ -168,7 +179,8 @@ int run_node(int argc, char** argv, const NodeDescription& d,
   try {
     std::unique_ptr<NodeRuntime> rt;
     try {
-      rt = std::make_unique<NodeRuntime>(args, config::load_scenario(args.scenario, args.sets));
+      rt = std::make_unique<NodeRuntime>(args, config::load_scenario(args.scenario, args.sets),
+                                         d.name);
     } catch (const config::ConfigError& e) {
       std::fprintf(stderr, "%s: %s\n", prog.c_str(), e.what());
       return 2;
@@ -181,6 +193,7 @@ int run_node(int argc, char** argv, const NodeDescription& d,
     rt->on_results_ = [&](int code) {
       rc = code;
       metrics = rt->metrics();
+      metrics["rejected"] = rt->intake().metrics();
       metrics["stopped_by_signal"] = signals.requested();
       write_metrics();
       exit_code->store(rc);

@@ -21,6 +21,7 @@
 #include "config/node_cli.hpp"
 #include "config/scenario.hpp"
 #include "node/health.hpp"
+#include "node/intake.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/participant.hpp"
 #include "node/rate_loop.hpp"
@@ -39,7 +40,9 @@ struct NodeDescription {
 /// What a node's body works with. Owned by run_node().
 class NodeRuntime {
  public:
-  NodeRuntime(const config::NodeArgs& args, config::Scenario scenario);
+  /// role: the node program's (NodeDescription::name), in its DDS identity (node/intake.hpp);
+  /// the run id comes from $UVMS_RUN_ID (set by uvms-compose), else none.
+  NodeRuntime(const config::NodeArgs& args, config::Scenario scenario, std::string role);
   ~NodeRuntime();
 
   const config::Scenario& scenario() const { return scenario_; }
@@ -48,6 +51,9 @@ class NodeRuntime {
   int domain() const { return domain_; }
   Participant& participant() { return *participant_; }
   HealthPublisher& health() { return *health_; }
+  /// The gates of this node's readers and their refusal counts (written to metrics "rejected"
+  /// on exit, and into health's rejected_samples by the nodes).
+  Intake& intake() { return *intake_; }
   /// Written to --metrics on exit. Keys under "summary" are merged by uvms-compose into
   /// the run's summary.json; everything else stays under nodes.NAME.
   nlohmann::json& metrics() { return metrics_; }
@@ -82,6 +88,7 @@ class NodeRuntime {
   std::condition_variable stop_cv_;
   std::unique_ptr<Participant> participant_;
   std::unique_ptr<HealthPublisher> health_;
+  std::unique_ptr<Intake> intake_;
   nlohmann::json metrics_ = nlohmann::json::object();
 };
 

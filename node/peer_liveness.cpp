@@ -21,10 +21,10 @@ std::vector<std::string> nodes_running(const config::Scenario& s, std::string_vi
 }
 
 PeerLiveness::PeerLiveness(dds::Participant& p, const config::Scenario& s,
-                           std::vector<std::string> nodes)
+                           std::vector<std::string> nodes, dds::Gate<uvms::Health> gate)
     : vehicle_(s.vehicle),
       timeout_(std::chrono::duration_cast<Clock::duration>(dds::seconds(s.dds.liveness_timeout_s))),
-      reader_(p, dds::topics::kHealth, dds::topics::kHealth.reader_profile) {
+      reader_(p, dds::topics::kHealth, dds::topics::kHealth.reader_profile, {}, std::move(gate)) {
   for (auto& n : nodes) peers_.emplace(std::move(n), Peer{});
 }
 

@@ -33,7 +33,9 @@ class PeerLiveness {
   using Clock = std::chrono::steady_clock;
 
   /// Watches the nodes named `nodes` (of this scenario's vehicle) on uvms/health.
-  PeerLiveness(dds::Participant& p, const config::Scenario& s, std::vector<std::string> nodes);
+  /// gate: the health reader's (node/intake.hpp: nodes of this run only; none: every sample).
+  PeerLiveness(dds::Participant& p, const config::Scenario& s, std::vector<std::string> nodes,
+               dds::Gate<uvms::Health> gate = {});
 
   /// Takes the health samples received; a watched node silent for longer than the timeout
   /// is marked gone (and counted in changes()).

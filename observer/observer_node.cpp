@@ -62,9 +62,10 @@ int run(un::NodeRuntime& rt) {
   std::optional<ud::Reader<uvms::State>> states;
   if (s.clock == uvms::config::Clock::kRealtime) {
     states.emplace(rt.participant(), ud::topics::kState, ud::topics::kState.reader_all_profile,
-                   un::stream_deadline(s));
+                   un::stream_deadline(s), rt.intake().gate(ud::topics::kState));
   }
-  uvms::node::GainsFollower gains(s, rt.participant());
+  uvms::node::GainsFollower gains(s, rt.participant(), rt.intake().gate(ud::topics::kGains),
+                                  rt.intake().gate(ud::topics::kHealth));
   std::uint64_t switches = 0, bad_bandwidths = 0;
   // The bandwidths that switch in before the step to state k (nullopt: none). In lockstep the
   // caller has waited (unlocked) until the period's gains are complete or given up on.
@@ -173,7 +174,8 @@ int run(un::NodeRuntime& rt) {
                          queue.push_back(st);
                          queue_cv.notify_one();
                        }),
-                                        ud::topics::kState.reader_all_profile);
+                       ud::topics::kState.reader_all_profile, ud::EndpointOptions{},
+                       rt.intake().gate(ud::topics::kState));
     }
     const auto liveness = seconds(s.dds.liveness_timeout_s);
     std::unique_lock lk(mu);

@@ -90,9 +90,12 @@ class OptimizerNode {
     nominal_.emplace(uvms::model::nominal_params(truth_, s_));
     solver_.emplace(*nominal_, s_, instance_);
     auto& p = rt_.participant();
-    references_.emplace(p, ud::topics::kReference, ud::topics::kReference.reader_all_profile);
-    estimates_.emplace(p, ud::topics::kEstimate, ud::topics::kEstimate.reader_all_profile);
-    gains_in_.emplace(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile);
+    references_.emplace(p, ud::topics::kReference, ud::topics::kReference.reader_all_profile, ud::EndpointOptions{},
+                        rt_.intake().gate(ud::topics::kReference));
+    estimates_.emplace(p, ud::topics::kEstimate, ud::topics::kEstimate.reader_all_profile, ud::EndpointOptions{},
+                       rt_.intake().gate(ud::topics::kEstimate));
+    gains_in_.emplace(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile, ud::EndpointOptions{},
+                      rt_.intake().gate(ud::topics::kGains));
     gains_out_.emplace(p, ud::topics::kGains);
     // Reference 0 and estimate 0 must not be lost (VOLATILE streams): our readers match their
     // writers before we subscribe to uvms/state, which the plant counts before it publishes
@@ -101,7 +104,8 @@ class OptimizerNode {
     const auto discovery = seconds(s_.dds.discovery_timeout_s);
     references_->wait_for_writers(1, discovery);
     estimates_->wait_for_writers(1, discovery);
-    states_.emplace(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
+    states_.emplace(p, ud::topics::kState, ud::topics::kState.reader_all_profile, ud::EndpointOptions{},
+                    rt_.intake().gate(ud::topics::kState));
     msg_.vehicle(s_.vehicle);
     msg_.instance(static_cast<std::uint32_t>(instance_));
     msg_.algorithm(static_cast<uvms::Algorithm>(static_cast<int>(s_.optimizer.algorithm) + 1));

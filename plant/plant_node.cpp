@@ -133,7 +133,8 @@ class PlantNode {
         vehicle_(s_.vehicle),
         state_w_(rt.participant(), ud::topics::kState, {}, un::stream_deadline(s_)),
         truth_w_(rt.participant(), ud::topics::kTruth),
-        estimate_r_(rt.participant(), ud::topics::kEstimate),
+        estimate_r_(rt.participant(), ud::topics::kEstimate, {}, {},
+                    rt.intake().gate(ud::topics::kEstimate)),
         publish_wall_(kPublishRing),
         publish_seq_(kPublishRing, ~0ULL),
         last_step_(uvms::lockstep::run_steps(s_)),
@@ -141,14 +142,17 @@ class PlantNode {
         period_(std::chrono::nanoseconds(plant.options().dt_ns)),
         lockstep_(s_.clock == uc::Clock::kLockstep) {
     // Lockstep only: whether a late controller is slow or gone (realtime never waits for it).
-    if (lockstep_) controllers_.emplace(rt.participant(), s_, un::nodes_running(s_, "uvms-controller"));
+    if (lockstep_) controllers_.emplace(rt.participant(), s_, un::nodes_running(s_, "uvms-controller"),
+                                       rt.intake().gate(ud::topics::kHealth));
     if (lockstep_) {
       command_r_.emplace(rt.participant(), ud::topics::kCommand,
                          std::function<void(const uvms::Command&)>(
-                             [this](const uvms::Command& c) { on_command(c); }));
+                             [this](const uvms::Command& c) { on_command(c); }),
+                         std::string_view{}, ud::EndpointOptions{},
+                         rt.intake().gate(ud::topics::kCommand));
     } else {
       command_r_.emplace(rt.participant(), ud::topics::kCommand, std::string_view{},
-                         un::stream_deadline(s_));
+                         un::stream_deadline(s_), rt.intake().gate(ud::topics::kCommand));
     }
   }
 

@@ -16,6 +16,7 @@
 #include <type_traits>
 
 #include "dds/endpoint.hpp"
+#include "dds/identity.hpp"
 #include "dds/fields.hpp"
 #include "dds/topics.hpp"
 
@@ -719,7 +720,8 @@ PlayResult play(const BagReader& bag, const PlayOptions& o, const StopToken& sto
                                 .vendor = o.vendor,
                                 .profiles_file = o.profiles_file,
                                 .cyclone_config_file = o.cyclone_config_file,
-                                .name = "uvms-bag play"});
+                                .name = "uvms-bag play",
+                                .user_data = dds::to_user_data({"", "replay"})});
   std::map<std::int64_t, std::unique_ptr<TopicPlayer>> players;
   for (const auto& name : names) {
     const TopicInfo& t = bag.topic(name);

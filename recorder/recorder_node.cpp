@@ -74,8 +74,9 @@ std::string_view whole_stream_profile(const ud::TopicSpec<T>& spec) {
 template <class T>
 class TypedChannel : public Channel {
  public:
-  TypedChannel(ud::Participant& p, const ud::TopicSpec<T>& spec, std::int64_t topic_id)
-      : reader_(p, spec, whole_stream_profile(spec)), topic_id_(topic_id) {
+  TypedChannel(ud::Participant& p, const ud::TopicSpec<T>& spec, std::int64_t topic_id,
+               ud::Gate<T> gate)
+      : reader_(p, spec, whole_stream_profile(spec), {}, std::move(gate)), topic_id_(topic_id) {
     name = std::string(spec.name);
   }
   std::size_t drain(uvms::bag::BagWriter& bag) override {
@@ -144,7 +145,8 @@ int run(un::NodeRuntime& rt) {
     const std::string type(uvms::msg::TypeTraits<T>::kName);
     bag.add_type(type, std::string(uvms::msg::kIdlText));
     const std::int64_t id = bag.add_topic(std::string(spec.name), type, std::string(spec.reader_all_profile));
-    channels.push_back(std::make_unique<TypedChannel<T>>(rt.participant(), spec, id));
+    channels.push_back(std::make_unique<TypedChannel<T>>(rt.participant(), spec, id,
+                                                        rt.intake().gate(spec)));
   });
   rt.health().set_state(uvms::NODE_RUNNING, "recording to " + file.string());
 

@@ -31,7 +31,8 @@ struct Simulation::Parts {
         snapshots(s, schedule, true),
         observer(nominal, scenario, dt),
         uses_estimate(control::law_traits(s.controller.law).uses_estimate),
-        duration_steps(lockstep::run_steps(s)) {
+        duration_steps(lockstep::run_steps(s)),
+        estimate_max_age(static_cast<std::uint64_t>(std::llround(s.dds.liveness_timeout_s / dt))) {
     // The optimiser instances, as uvms-optimizer runs them (lockstep, one solve per period).
     for (int j = 0; j < lockstep::gains_instances(s); ++j) solvers.emplace_back(nominal, s, j);
   }
@@ -57,6 +58,7 @@ struct Simulation::Parts {
   plant::StateSample true_state;  // the true state k
   plant::TruthSample truth_k;
   lockstep::EstimateBook estimates;  // the controller's (uvms/estimate as it reads it)
+  std::uint64_t estimate_max_age = 0;  // dds.liveness_timeout_s in states
   Vec12 estimate = Vec12::Zero();     // estimate k, for the view
   StepView view;
 
@@ -90,7 +92,10 @@ const StepView& Simulation::step() {
     }
   }
   // Controller on state k, with estimate k-1; the plant applies command k (lockstep/protocol).
-  const Vec12* tau_c = s.uses_estimate ? s.estimates.for_state(k) : nullptr;
+  // Without estimate k-1 (the NDO's was not finite), the last valid one while it is younger
+  // than dds.liveness_timeout_s, then none: the controller node's rule (lockstep/protocol.hpp).
+  const Vec12* tau_c =
+      s.uses_estimate ? s.estimates.for_state_realtime(k, s.estimate_max_age).tau_c : nullptr;
   const control::LawOutput& cmd = s.controller->step(k, st.q, st.dq, tau_c, st.ee_position);
   lockstep::apply_command(s.plant, cmd.tau_body, cmd.valid);
   const plant::TruthSample& truth = s.plant.truth();

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "dds/endpoint.hpp"
+#include "dds/identity.hpp"
 #include "dds/fields.hpp"
 #include "dds/profiles.hpp"
 #include "dds/signals.hpp"
@@ -58,7 +59,8 @@ ud::Participant::Options participant_options(const Options& o, bool track) {
                                      ? ud::default_cyclone_config_file()
                                      : std::filesystem::path(o.cyclone_config),
           .name = "uvms-topic",
-          .track_discovery = track};
+          .track_discovery = track,
+          .user_data = ud::to_user_data({"", "topic"})};
 }
 
 // Calls f(spec) with the catalogue entry named `name`; false if there is none.

@@ -25,6 +25,8 @@
 #include "deploy/compose/study_runner.hpp"
 #include "deploy/compose/supervisor.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/identity.hpp"
+#include "dds/security.hpp"
 #include "dds/signals.hpp"
 #include "model/model.hpp"
 #include "model/params_io.hpp"
@@ -49,6 +51,7 @@ struct UpOptions {
   std::optional<int> domain;
   double timeout_s = 0;
   bool quiet = false;
+  std::string run_id;  // empty: the run folder's name @ the epoch
 };
 
 const char* state_name(uvms::NodeState s) {
@@ -91,6 +94,53 @@ uc::Scenario expand_optimizers(uc::Scenario s) {
 }
 
 // Checks that need the file system: executables and the profiles file. Empty if fine.
+// DDS Security: what each program may publish and subscribe (its signed permissions), by the
+// command's name. Any other program writes its health and reads everything.
+struct Grant {
+  std::string pub, sub;
+};
+Grant grant_of(const std::string& command) {
+  const std::string all =
+      "uvms/state,uvms/command,uvms/estimate,uvms/reference,uvms/gains,uvms/truth,uvms/health";
+  const std::string name = fs::path(command).filename().string();
+  if (name == "uvms-plant") return {"uvms/state,uvms/truth,uvms/health", "uvms/command,uvms/estimate,uvms/health"};
+  if (name == "uvms-observer") return {"uvms/estimate,uvms/health", "uvms/state,uvms/gains,uvms/health"};
+  if (name == "uvms-controller") {
+    return {"uvms/command,uvms/reference,uvms/health", "uvms/state,uvms/estimate,uvms/gains,uvms/health"};
+  }
+  if (name == "uvms-optimizer") {
+    return {"uvms/gains,uvms/health", "uvms/state,uvms/reference,uvms/estimate,uvms/gains,uvms/health"};
+  }
+  if (name == "compose") return {"", "uvms/health"};
+  if (name == "topic") return {"", all};      // uvms-topic: read-only
+  if (name == "replay") return {all, ""};     // uvms-bag play: writes what was recorded
+  return {"uvms/health", all};                // uvms-recorder, and programs of the user's
+}
+
+// The identities of a secured run: every process (by its name) and uvms-compose itself.
+std::vector<std::string> security_identities(const uc::Scenario& s) {
+  std::vector<std::string> names{"compose"};
+  for (const auto& p : s.processes) names.push_back(p.name);
+  return names;
+}
+
+std::string shell_quote(const std::string& a) {
+  std::string q = "'";
+  for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// deploy/security/make_security.sh: installed in the share folder, else the source tree.
+fs::path security_script() {
+  std::error_code ec;
+  const auto exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed = exe.parent_path().parent_path() / "share/uvms/security/make_security.sh";
+    if (fs::exists(installed)) return installed;
+  }
+  return fs::path(UVMS_SOURCE_DIR) / "deploy/security/make_security.sh";
+}
+
 std::vector<std::string> check_environment(const uc::Scenario& s) {
   std::vector<std::string> errors;
   try {
@@ -108,6 +158,35 @@ std::vector<std::string> check_environment(const uc::Scenario& s) {
       uc::resolve_cyclone_config(s);
     } catch (const std::exception& e) {
       errors.push_back(std::string("dds.cyclone_config_file: ") + e.what());
+    }
+  }
+  if (s.dds.security == uc::Security::kOn) {
+    // One vendor: the two vendors' security plugins do not complete a handshake with each
+    // other (Fast DDS 2.9 offers a DH key Cyclone 0.10 cannot decode).
+    for (std::size_t i = 0; i < s.processes.size(); ++i) {
+      const auto& p = s.processes[i];
+      const auto v = p.vendor == uc::ProcessVendor::kDefault ? std::string(uc::enum_name(s.dds.vendor))
+                                                             : std::string(uc::enum_name(p.vendor));
+      if (v != uc::enum_name(s.dds.vendor)) {
+        errors.push_back("dds.security: on needs one DDS vendor for the whole graph (the Fast DDS "
+                         "and Cyclone DDS security plugins do not complete a handshake), but "
+                         "processes[" + std::to_string(i) + "] '" + p.name + "' runs on " + v +
+                         " and the graph on " + std::string(uc::enum_name(s.dds.vendor)));
+        break;
+      }
+    }
+    if (s.dds.security_dir.empty()) {
+      errors.push_back("dds.security: on needs dds.security_dir (make one with uvms-compose "
+                       "security init DIR --scenario FILE)");
+    } else {
+      for (const auto& name : security_identities(s)) {
+        try {
+          ud::security_files(s.dds.security_dir, name);
+        } catch (const std::exception& e) {
+          errors.push_back(std::string("dds.security_dir: ") + e.what());
+          break;
+        }
+      }
     }
   }
   for (std::size_t i = 0; i < s.processes.size(); ++i) {
@@ -167,6 +246,9 @@ class Run {
       write_summary("empty");
       return kExitOk;
     }
+    t0_ = std::chrono::steady_clock::now();
+    // The common origin of every realtime loop's grid (CLOCK_MONOTONIC, ns).
+    epoch_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(t0_.time_since_epoch()).count();
     ud::Participant participant(
         {.domain = s_.dds.domain,
          .vendor = s_.dds.vendor == uc::DdsVendor::kCyclonedds ? ud::Vendor::kCyclonedds
@@ -174,15 +256,25 @@ class Run {
          .profiles_file = s_.dds.profiles_file,
          .cyclone_config_file = s_.dds.cyclone_config_file,
          .profile = s_.dds.participant_profile,
-         .name = "uvms-compose"});
-    ud::Reader<uvms::Health> health(participant, ud::topics::kHealth,
-                                    ud::topics::kHealth.reader_all_profile);
+         .name = "uvms-compose",
+         .user_data = ud::to_user_data({run_id(), "compose"}),
+         .security_dir = s_.dds.security == uc::Security::kOn
+                             ? fs::absolute(s_.dds.security_dir)
+                             : fs::path(),
+         .security_identity = "compose"});
+    // Only this run's nodes (their USER_DATA identity, node/intake.hpp) speak for the run: a
+    // foreign participant's health could otherwise end it or hold it open.
+    const std::string run = run_id();
+    ud::Reader<uvms::Health> health(
+        participant, ud::topics::kHealth, ud::topics::kHealth.reader_all_profile, {},
+        [&participant, run](const uvms::Health&, const ud::SampleMeta& meta) {
+          const auto data = participant.peer_user_data(meta.writer);
+          const auto id = data ? ud::parse_user_data(*data) : std::nullopt;
+          return id && id->run == run;
+        });
     health_ = &health;
     ud::ShutdownSignals signals([&](int) { participant.shutdown(); });
     signals_ = &signals;
-    t0_ = std::chrono::steady_clock::now();
-    // The common origin of every realtime loop's grid (CLOCK_MONOTONIC, ns).
-    epoch_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(t0_.time_since_epoch()).count();
     say("run folder " + out_.string() + ", DDS domain " + std::to_string(s_.dds.domain));
     resolve_scheduling();
 
@@ -285,7 +377,14 @@ class Run {
 
   std::vector<std::string> child_env() const {
     return {"UVMS_DOMAIN=" + std::to_string(s_.dds.domain), "UVMS_RUN_DIR=" + out_.string(),
-            "UVMS_EPOCH_NS=" + std::to_string(epoch_ns_)};
+            "UVMS_EPOCH_NS=" + std::to_string(epoch_ns_), "UVMS_RUN_ID=" + run_id()};
+  }
+
+  // The run's id in every node's DDS identity (node/intake.hpp): the run folder's name and
+  // the epoch, so that two runs on one domain (by mistake) never take each other's samples.
+  std::string run_id() const {
+    if (!o_.run_id.empty()) return o_.run_id;
+    return out_.filename().string() + "@" + std::to_string(epoch_ns_);
   }
 
   // Each child's policy (sched: auto resolved by role). Where SCHED_FIFO is refused, one
@@ -499,6 +598,24 @@ class Run {
       if (c.restarts > 0) deterministic = false;
     }
     j["deterministic"] = deterministic && outcome == "completed";
+    // rejected: every node's refused samples (metrics "rejected", node/intake.hpp), summed per
+    // topic and reason, with the total.
+    {
+      nlohmann::json rej = nlohmann::json::object();
+      std::uint64_t total = 0;
+      for (const auto& [node, m] : j["nodes"].items()) {
+        if (!m.contains("rejected") || !m["rejected"].is_object()) continue;
+        for (const auto& [topic, reasons] : m["rejected"].items()) {
+          for (const auto& [reason, n] : reasons.items()) {
+            auto& t = rej[topic][reason];
+            t = (t.is_number() ? t.get<std::uint64_t>() : 0) + n.get<std::uint64_t>();
+            total += n.get<std::uint64_t>();
+          }
+        }
+      }
+      rej["total"] = total;
+      j["rejected"] = rej;
+    }
     // topics: published (the writers' own counters, from each node's metrics) beside recorded
     // and lost (the recorder's); the two must agree for every topic both know.
     for (const auto& [node, m] : j["nodes"].items()) {
@@ -549,6 +666,50 @@ std::vector<std::string> scenario_problems(const std::string& scenario, const st
   }
 }
 
+struct SecurityInitOptions {
+  std::string dir;
+  std::string scenario;
+  std::vector<std::string> sets;
+  std::vector<std::string> identities;  // NAME:PUB,..:SUB,..
+};
+
+// uvms-compose security init: the CA, an identity and permissions per participant of the
+// scenario's graph (and uvms-compose, uvms-topic as "topic", uvms-bag play as "replay"), and
+// the governance, with openssl (deploy/security/make_security.sh).
+int cmd_security_init(const SecurityInitOptions& o) {
+  std::vector<std::pair<std::string, Grant>> ids;
+  if (!o.scenario.empty()) {
+    const uc::Scenario s = expand_optimizers(uc::load_scenario(o.scenario, o.sets));
+    for (const auto& p : s.processes) ids.emplace_back(p.name, grant_of(p.command));
+  } else {
+    // The nodes of the shipped scenarios, with up to 8 optimiser instances.
+    for (const char* n : {"plant", "observer", "controller", "recorder"}) {
+      ids.emplace_back(n, grant_of(std::string("uvms-") + n));
+    }
+    ids.emplace_back("optimizer", grant_of("uvms-optimizer"));
+    for (int j = 1; j < 8; ++j) ids.emplace_back("optimizer-" + std::to_string(j), grant_of("uvms-optimizer"));
+  }
+  for (const char* n : {"compose", "topic", "replay"}) ids.emplace_back(n, grant_of(n));
+  std::string cmd = shell_quote(security_script().string()) + " " + shell_quote(o.dir);
+  for (const auto& [name, g] : ids) cmd += " " + shell_quote(name + ":" + g.pub + ":" + g.sub);
+  for (const auto& spec : o.identities) {
+    if (std::count(spec.begin(), spec.end(), ':') != 2) {
+      std::fprintf(stderr, "uvms-compose: --identity '%s': expected NAME:PUBLISH,..:SUBSCRIBE,..\n",
+                   spec.c_str());
+      return kExitBadInput;
+    }
+    cmd += " " + shell_quote(spec);
+  }
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::fprintf(stderr, "uvms-compose: security init failed (%s)\n", security_script().c_str());
+    return kExitFailed;
+  }
+  std::printf("uvms-compose: run with --set dds.security=on --set dds.security_dir=%s\n",
+              o.dir.c_str());
+  return kExitOk;
+}
+
 int cmd_up(const UpOptions& o) {
   uc::Scenario s = expand_optimizers(uc::load_scenario(o.scenario, o.sets));
   const auto errors = check_environment(s);
@@ -568,6 +729,9 @@ int main(int argc, char** argv) {
   auto* up_cmd = app.add_subcommand("up", "start every process of SCENARIO, watch, stop, summarise");
   up_cmd->add_option("scenario", up.scenario, "scenario YAML file")->required();
   up_cmd->add_option("--out", up.out, "run folder (default runs/NAME-TIMESTAMP)");
+  up_cmd->add_option("--run-id", up.run_id,
+                     "the run's id in every node's DDS identity (default: the run folder's name "
+                     "@ the start time); a participant of another run is a foreign writer");
   up_cmd->add_option("--set", up.sets, "override a scenario key: key.path=value (repeatable)")
       ->allow_extra_args(false);
   up_cmd->add_option("--domain", up.domain, "DDS domain (over UVMS_DOMAIN over dds.domain)")
@@ -581,6 +745,20 @@ int main(int argc, char** argv) {
   val_cmd->add_option("--set", vsets, "override a scenario key: key.path=value (repeatable)")
       ->allow_extra_args(false);
   auto* def_cmd = app.add_subcommand("defaults", "print every scenario key with unit, default, range");
+  SecurityInitOptions sec;
+  auto* sec_cmd = app.add_subcommand("security", "DDS Security files (dds.security: on)");
+  sec_cmd->require_subcommand(1);
+  auto* sec_init = sec_cmd->add_subcommand(
+      "init", "make DIR: a CA, an identity and signed permissions per participant, and the "
+              "signed governance (openssl)");
+  sec_init->add_option("dir", sec.dir, "the folder to make (an existing CA in it is reused)")->required();
+  sec_init->add_option("--scenario", sec.scenario,
+                       "the graph whose participants get identities (default: the shipped "
+                       "nodes, up to 8 optimiser instances)");
+  sec_init->add_option("--set", sec.sets, "override a scenario key (repeatable)")->allow_extra_args(false);
+  sec_init->add_option("--identity", sec.identities,
+                       "an extra identity NAME:PUBLISH,..:SUBSCRIBE,.. (topics comma-separated)")
+      ->allow_extra_args(false);
   uvms::compose::StudyOptions study;
   auto* study_cmd = app.add_subcommand(
       "study", "run a study (deploy/studies/*.yaml): every member over its seeds, then the overlay "
@@ -603,6 +781,7 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (val_cmd->parsed()) return cmd_validate(vfile, vsets);
+    if (sec_init->parsed()) return cmd_security_init(sec);
     if (study_cmd->parsed()) {
       return uvms::compose::run_study(
           study,

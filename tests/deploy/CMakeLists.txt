@@ -5,6 +5,23 @@ uvms_target_defaults(compose_test)
 add_dependencies(compose_test uvms-compose uvms-test-node uvms-topic)
 gtest_discover_tests(compose_test PROPERTIES LABELS "integration" TIMEOUT 120)
 
+# A hostile participant for the input-safety tests (rogue_test): a program of its own.
+add_executable(uvms-rogue rogue.cpp)
+target_link_libraries(uvms-rogue PRIVATE uvms_dds CLI11::CLI11)
+uvms_target_defaults(uvms-rogue)
+
+add_executable(rogue_test rogue_test.cpp)
+target_link_libraries(rogue_test PRIVATE uvms_config uvms_test_support nlohmann_json::nlohmann_json
+                                         GTest::gtest_main)
+uvms_target_defaults(rogue_test)
+add_dependencies(rogue_test uvms-rogue uvms-compose uvms-plant uvms-observer uvms-controller
+                 uvms-optimizer uvms-recorder)
+# Realtime runs judge wall-clock behaviour: not alongside CPU-heavy tests.
+gtest_discover_tests(rogue_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)
+gtest_discover_tests(rogue_test TEST_PREFIX "fastdds."
+                     PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE
+                                ENVIRONMENT "UVMS_DDS_VENDOR=fastdds")
+
 add_executable(closed_loop_test closed_loop_test.cpp)
 target_link_libraries(closed_loop_test PRIVATE uvms_sim uvms_dds uvms_config uvms_test_support
                                                nlohmann_json::nlohmann_json GTest::gtest_main)

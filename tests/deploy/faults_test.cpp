@@ -269,7 +269,9 @@ void expect_controller_degraded(const Outcome& o) {
   // A realtime observer that starts late leaves the first commands without an estimate too:
   // those before the first estimated command after state 0 (which never waits for one) are
   // start-up, not the fault.
-  std::uint64_t flagged = 0;
+  // In lockstep a missing estimate k-1 means the last valid one for dds.liveness_timeout_s of
+  // states (flagged degraded only), then tau_c = 0 (flagged no estimate): both are degraded.
+  std::uint64_t flagged = 0, stale = 0;
   std::map<std::uint64_t, bool> no_estimate;  // by state seq
   uvms::bag::BagReader bag(o.out / "run.db");
   bag.for_each(bag.topic("uvms/command").id, [&](const uvms::bag::Row& row) {
@@ -278,6 +280,7 @@ void expect_controller_degraded(const Outcome& o) {
       const bool f = (cmd.flags() & uvms::kCommandNoEstimate) != 0;
       no_estimate[cmd.state_seq()] = f;
       flagged += f ? 1 : 0;
+      stale += !f && (cmd.flags() & uvms::kCommandDegraded) != 0 ? 1 : 0;
     }
     return true;
   });
@@ -290,7 +293,7 @@ void expect_controller_degraded(const Outcome& o) {
       break;
     }
   }
-  EXPECT_EQ(flagged, degraded);
+  EXPECT_EQ(flagged + stale, degraded) << flagged << " no estimate, " << stale << " stale";
   EXPECT_GE(first_flagged, o.kill_seq);
   EXPECT_LE(o.no_estimate_commands, flagged);  // what this test saw live is a subset
   EXPECT_TRUE(o.saw_health("controller", uvms::NODE_DEGRADED, "no uvms/estimate"))

@@ -11,6 +11,7 @@
 
 #include "controller/gains.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/identity.hpp"
 #include "node/gains_message.hpp"
 #include "tests/support/test_support.hpp"
 
@@ -37,7 +38,11 @@ uvms::Gains message(uvms::control::GainSet g, std::uint64_t seq, std::uint32_t i
 TEST(Gains, BadMessagesAreRejectedAndCountedAGoodOneSwitchesAfterTheDelay) {
   ut::DomainLease lease;
   const auto dir = ut::fresh_dir("gains");
-  ud::Participant p(ut::participant_options(lease.domain(), "gains-test"));
+  // This test plays the optimiser of run "gains-test" (node/intake.hpp: a writer of another
+  // run or role would be refused as foreign).
+  auto po = ut::participant_options(lease.domain(), "gains-test");
+  po.user_data = ud::to_user_data({"gains-test", "optimizer"});
+  ud::Participant p(po);
   ud::Writer<uvms::Gains> w(p, ud::topics::kGains);
   ud::Reader<uvms::Command> commands(p, ud::topics::kCommand,
                                      ud::topics::kCommand.reader_all_profile);
@@ -54,7 +59,8 @@ TEST(Gains, BadMessagesAreRejectedAndCountedAGoodOneSwitchesAfterTheDelay) {
   ut::ChildProcess compose(
       {(ut::bin_dir() / "uvms-compose").string(), "up",
        (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(), "--out",
-       (dir / "run").string(), "--domain", std::to_string(lease.domain()), "--quiet", "--set",
+       (dir / "run").string(), "--domain", std::to_string(lease.domain()), "--run-id",
+       "gains-test", "--quiet", "--set",
        "duration_s=0.6", "--set", "gains.delay_steps=100", "--set", "optimizer.instances=0",
        "--set", "recorder.plots=false", "--set", "plant.extra_state_readers=1"},
       dir / "compose.log");
@@ -86,7 +92,10 @@ TEST(Gains, BadMessagesAreRejectedAndCountedAGoodOneSwitchesAfterTheDelay) {
   ASSERT_TRUE(status && WIFEXITED(*status) && WEXITSTATUS(*status) == 0)
       << ut::read_file(dir / "compose.log");
   const auto m = nlohmann::json::parse(ut::read_file(dir / "run/metrics/controller.json"));
-  EXPECT_EQ(m["controller"]["gains_rejected"], 3);
+  // The NaN set is refused at the node's edge (non-finite), the other two by the gains' own
+  // checks (p > 0, X positive definite).
+  EXPECT_EQ(m["rejected"]["uvms/gains"]["non_finite"], 1) << m["rejected"].dump();
+  EXPECT_EQ(m["controller"]["gains_rejected"], 2);
   EXPECT_EQ(m["summary"]["gains_updates"], 1);
   ASSERT_EQ(gains_seq_of.size(), 600u);
   EXPECT_EQ(gains_seq_of.at(299), 0u);  // the defaults until state_seq 200 + 100

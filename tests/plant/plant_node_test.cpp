@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "dds/endpoint.hpp"
+#include "dds/identity.hpp"
 #include "tests/support/test_support.hpp"
 
 using namespace std::chrono_literals;
@@ -96,7 +97,13 @@ PlantRun run_plant(const fs::path& dir, int domain, const fs::path& scenario,
                    const std::vector<std::string>& sets,
                    const std::function<bool(std::uint64_t)>& answer, const Peers& peers = {}) {
   PlantRun r;
-  ud::Participant p(ut::participant_options(domain, "plant_test"));
+  // This test plays the controller and the observer: one participant per role, as the plant
+  // takes uvms/command from a controller's and uvms/estimate from an observer's (node/intake.hpp).
+  auto options = ut::participant_options(domain, "plant_test");
+  options.user_data = ud::to_user_data({"", "controller"});
+  ud::Participant p(options);
+  options.user_data = ud::to_user_data({"", "observer"});
+  ud::Participant observer_p(options);
   ud::Reader<uvms::State> states(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
   ud::Reader<uvms::Truth> truths(p, ud::topics::kTruth, ud::topics::kTruth.reader_all_profile);
   ud::Reader<uvms::Health> health(p, ud::topics::kHealth, ud::topics::kHealth.reader_all_profile);
@@ -108,7 +115,7 @@ PlantRun run_plant(const fs::path& dir, int domain, const fs::path& scenario,
     commands.emplace(p, ud::topics::kCommand, std::string_view{},
                      ud::EndpointOptions{.deadline = 2ms});
   }
-  if (peers.observer) estimates.emplace(p, ud::topics::kEstimate);
+  if (peers.observer) estimates.emplace(observer_p, ud::topics::kEstimate);
   std::vector<std::string> argv{plant_bin(), "--scenario", scenario.string(), "--metrics",
                                 (dir / "metrics.json").string()};
   for (const auto& s : sets) {

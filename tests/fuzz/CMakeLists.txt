@@ -1,0 +1,26 @@
+# Fuzz targets (DESIGN.md section 10.5): the scenario loader, the node edge's sample checks
+# (bytes -> CDR -> check) and the recording reader. bench/fuzz.sh builds them with clang and
+# libFuzzer (UVMS_FUZZ=ON); here each runs over its committed corpus as a regression test.
+set(UVMS_FUZZ_TARGETS scenario samples bag)
+set(fuzz_libs_scenario uvms_config)
+set(fuzz_libs_samples uvms_dds uvms_config)
+set(fuzz_libs_bag uvms_bag)
+foreach(t IN LISTS UVMS_FUZZ_TARGETS)
+  if(UVMS_FUZZ)
+    add_executable(fuzz_${t} fuzz_${t}.cpp)
+    target_link_libraries(fuzz_${t} PRIVATE ${fuzz_libs_${t}})
+    target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address)
+    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address)
+  else()
+    add_executable(fuzz_corpus_${t} fuzz_${t}.cpp corpus_main.cpp)
+    target_link_libraries(fuzz_corpus_${t} PRIVATE ${fuzz_libs_${t}})
+    uvms_target_defaults(fuzz_corpus_${t})
+    add_test(NAME Fuzz.CorpusOf_${t}
+             COMMAND fuzz_corpus_${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
+  endif()
+endforeach()
+if(NOT UVMS_FUZZ)
+  add_executable(fuzz_make_seeds make_seeds.cpp)
+  target_link_libraries(fuzz_make_seeds PRIVATE uvms_dds uvms_bag)
+  uvms_target_defaults(fuzz_make_seeds)
+endif()

@@ -1,0 +1,4 @@
+dds:
+  security: maybe
+  vendor: corba
+unknown_key: 1

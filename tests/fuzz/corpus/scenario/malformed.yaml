@@ -1,0 +1,2 @@
+duration_s: [1, 2
+plant: {dt_s: .nan}
