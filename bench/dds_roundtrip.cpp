@@ -26,11 +26,16 @@
 namespace {
 
 uvms::dds::Participant::Options participant(const uvms::bench::Options& o, const char* name) {
-  return {.domain = o.domain,
-          .vendor = *uvms::dds::parse_vendor(o.vendor),
-          .profiles_file = o.profiles,
-          .cyclone_config_file = o.cyclone_config,
-          .name = name};
+  uvms::dds::Participant::Options p{.domain = o.domain,
+                                    .vendor = *uvms::dds::parse_vendor(o.vendor),
+                                    .profiles_file = o.profiles,
+                                    .cyclone_config_file = o.cyclone_config,
+                                    .name = name};
+  if (!o.security_dir.empty()) {
+    p.security_dir = o.security_dir;
+    p.security_identity = name;  // bench-ping, bench-pong
+  }
+  return p;
 }
 
 using uvms::bench::Clock;

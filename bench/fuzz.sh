@@ -62,7 +62,7 @@ for t in "${list[@]}"; do
   mkdir -p "$corpus" "$crashes"
   log="$build/fuzz_$t.log"
   set +e
-  ASAN_OPTIONS=detect_leaks=0 "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" \
+  ASAN_OPTIONS=detect_leaks=0 "$build/bin/fuzz_$t" -max_total_time="$seconds" -timeout=10 \
     -artifact_prefix="$crashes/" -print_final_stats=1 "$corpus" "$repo/tests/fuzz/corpus/$t" >"$log" 2>&1
   status=$?
   set -e

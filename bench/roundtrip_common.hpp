@@ -46,6 +46,7 @@ struct Options {
   double idle_timeout_s = 10.0;   // pong: exit after this long without a ping (once started)
   std::string reply_in = "listener";  // raw only: pong replies in the listener or a thread
   bool print_size = false;
+  std::string security_dir;  // layer only: DDS Security with identity bench-ROLE from this folder
 };
 
 /// Parses the command line; returns false (after printing) when the program should exit with
@@ -58,6 +59,10 @@ inline bool parse(int argc, char** argv, const char* what, bool raw, Options& o,
   app.add_option("--rate-hz", o.rate_hz, "ping rate (Hz)")->check(CLI::PositiveNumber);
   app.add_option("--profiles", o.profiles, "XML profiles file (QoS of both vendors)");
   app.add_option("--cyclone-config", o.cyclone_config, "Cyclone DDS configuration XML");
+  if (!raw) {
+    app.add_option("--security-dir", o.security_dir,
+                   "DDS Security: identity bench-ROLE in this folder (bench/security.sh)");
+  }
   if (!raw) {
     app.add_option("--vendor", o.vendor, "DDS vendor of the layer")
         ->check(CLI::IsMember({"fastdds", "cyclonedds"}));

@@ -10,7 +10,8 @@
 #    (/proc/PID/status) every --interval seconds (default 5).
 # 2. Prints per process: RssAnon at 1 min and at the end, and the least-squares slope after
 #    the first minute (MB per minute; SQLite's page cache and the DDS pools fill in the first
-#    minute, which is not a leak), and the growth after the first minute (target <= 1 MB).
+#    minute, which is not a leak), and the growth from the first minute to 10 s before the end
+#    (target <= 1 MB; the figures a node computes as it stops are not counted).
 # 3. The recording against every writer's own count (summary.json recording_check) and the
 #    samples the recorder lost (target 0).
 # 4. With --heaptrack S: one more run of S seconds with every node under heaptrack (Debian
@@ -86,10 +87,11 @@ while kill -0 "$compose" 2>/dev/null; do
 done
 wait "$compose" || echo "bench/soak.sh: uvms-compose exited with $? (see $out/compose.log)"
 
-"$PY" - "$samples" "$run/summary.json" "$out/soak.json" <<'EOF'
+"$PY" - "$samples" "$run/summary.json" "$out/soak.json" "$duration" <<'EOF'
 import json, sys
 from collections import defaultdict
-samples, summary_file, out = sys.argv[1:4]
+samples, summary_file, out, duration = sys.argv[1:5]
+duration = float(duration)
 rss = defaultdict(list)
 for line in open(samples):
     t, name, kb = line.split('\t')
@@ -102,7 +104,9 @@ report = {"processes": {}, "outcome": summary.get("outcome")}
 print(f"{'process':<12} {'RssAnon 1 min (MB)':>19} {'end (MB)':>9} {'growth after 1 min (MB)':>24} {'slope (MB/min)':>15}")
 worst = 0.0
 for name, pts in sorted(rss.items()):
-    late = [(t, m) for t, m in pts if t >= 60]
+    # From the first minute to the run's end: what a node allocates once, to write its
+    # figures at the end (sorting its latency samples), is not growth.
+    late = [(t, m) for t, m in pts if 60 <= t <= duration - 10]
     if len(late) < 2:
         continue
     n = len(late)
@@ -140,6 +144,9 @@ if (( heaptrack_s > 0 )); then
   # Each node under heaptrack: a wrapper folder of scripts named like the nodes, first on PATH.
   wrap="$out/heaptrack/bin"
   mkdir -p "$wrap"
+  # heaptrack starts a node slowly: generous readiness and discovery timeouts.
+  ready=()
+  for i in 0 1 2 3 4; do ready+=(--set "processes.$i.ready_timeout_s=120"); done
   for n in uvms-plant uvms-observer uvms-controller uvms-optimizer uvms-recorder; do
     printf '#!/bin/sh\nexec heaptrack -o %s/%s "%s/%s" "$@"\n' "$out/heaptrack" "$n" "$bin" "$n" >"$wrap/$n"
     chmod +x "$wrap/$n"
@@ -147,7 +154,7 @@ if (( heaptrack_s > 0 )); then
   cp "$bin/uvms-compose" "$wrap/uvms-compose"
   "$wrap/uvms-compose" up "$repo/deploy/scenarios/grasp.yaml" --out "$hrun" --quiet \
     --set clock=realtime --set duration_s="$heaptrack_s" --set recorder.plots=false \
-    --set dds.discovery_timeout_s=60 "${sets[@]}" >"$out/heaptrack/compose.log" 2>&1 || true
+    --set dds.discovery_timeout_s=60 "${ready[@]}" "${sets[@]}" >"$out/heaptrack/compose.log" 2>&1 || true
   for f in "$out"/heaptrack/*.zst "$out"/heaptrack/*.gz; do
     [[ -f "$f" ]] || continue
     echo "== $(basename "$f"): leaked (live at exit)"

@@ -1,5 +1,10 @@
 #include "config/yaml_reader.hpp"
 
+#include <sstream>
+
+#include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/parser.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -216,21 +221,60 @@ std::optional<double> parse_double(std::string_view text, bool& non_finite) {
 
 }  // namespace detail
 
+namespace {
+
+// Refuses aliases (*name) before the document is built: a few lines of nested aliases expand
+// to billions of nodes when the reader walks them (found by fuzzing: 4 GB and minutes for a
+// 3 KB file). Scenario files never need them.
+class NoAliases : public YAML::EventHandler {
+ public:
+  explicit NoAliases(const std::string& origin) : origin_(origin) {}
+  void OnDocumentStart(const YAML::Mark& mark) override { line_ = std::max(mark.line, 0) + 1; }
+  int document_line() const { return line_; }  ///< of the latest document's start
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override {
+    throw ConfigError(detail::cat(origin_, ":", std::to_string(std::max(mark.line, 0) + 1),
+                                  ": YAML aliases (*name) are not supported; write the value out"));
+  }
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+
+ private:
+  const std::string& origin_;
+  int line_ = 1;
+};
+
+}  // namespace
+
 YAML::Node parse_yaml_document(const std::string& text, const std::string& origin) {
-  std::vector<YAML::Node> documents;
+  // One pass of events first (aliases refused, documents counted), then the node. Not
+  // YAML::LoadAll: yaml-cpp 0.7 returns empty documents for ever after a stray ',' in block
+  // context (jbeder/yaml-cpp#1040, fixed in 0.8 by #1319), and LoadAll collects them until
+  // memory runs out (found by fuzzing). The second document ends it here.
   try {
-    documents = YAML::LoadAll(text);
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    NoAliases check(origin);
+    int documents = 0;
+    while (parser.HandleNextDocument(check)) {
+      if (++documents > 1) {
+        throw ConfigError(detail::cat(origin, ":", std::to_string(check.document_line()),
+                                      ": expected a single YAML document, found another"));
+      }
+    }
+    if (documents == 0) return YAML::Node(YAML::NodeType::Null);
+    return YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw ConfigError(detail::cat(origin, ":", std::to_string(std::max(e.mark.line, 0) + 1),
                                   ": malformed YAML: ", e.msg));
   }
-  if (documents.empty()) return YAML::Node(YAML::NodeType::Null);
-  if (documents.size() > 1) {
-    throw ConfigError(
-        detail::cat(origin, ":", std::to_string(std::max(documents[1].Mark().line, 0) + 1),
-                    ": expected a single YAML document, found ", std::to_string(documents.size())));
-  }
-  return documents.front();
 }
 
 }  // namespace uvms::config

@@ -8,6 +8,13 @@
 namespace uvms::bag {
 
 namespace {
+// sqlite3_column_text is NULL for a NULL value.
+std::string text_or_empty(const unsigned char* t) {
+  return t == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(t));
+}
+}  // namespace
+
+namespace {
 
 std::string err(sqlite3* db) { return db ? sqlite3_errmsg(db) : "out of memory"; }
 
@@ -48,11 +55,13 @@ BagWriter::BagWriter(const std::filesystem::path& path) : path_(path) {
   exec("PRAGMA synchronous=NORMAL");
   exec("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL)");
   exec("CREATE TABLE types(name TEXT PRIMARY KEY, idl TEXT NOT NULL)");
-  exec("CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT UNIQUE NOT NULL, type TEXT NOT NULL, "
-       "qos TEXT NOT NULL)");
-  exec("CREATE TABLE samples(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL REFERENCES "
-       "topics(id), writer BLOB NOT NULL, seq INTEGER NOT NULL, source_ns INTEGER NOT NULL, "
-       "receive_ns INTEGER NOT NULL, payload BLOB NOT NULL)");
+  exec(
+      "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT UNIQUE NOT NULL, type TEXT NOT NULL, "
+      "qos TEXT NOT NULL)");
+  exec(
+      "CREATE TABLE samples(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL REFERENCES "
+      "topics(id), writer BLOB NOT NULL, seq INTEGER NOT NULL, source_ns INTEGER NOT NULL, "
+      "receive_ns INTEGER NOT NULL, payload BLOB NOT NULL)");
   exec("CREATE INDEX samples_by_topic ON samples(topic_id, id)");
   set_meta("format", kFormat);
   const std::time_t now = std::time(nullptr);
@@ -60,10 +69,11 @@ BagWriter::BagWriter(const std::filesystem::path& path) : path_(path) {
   std::strftime(t, sizeof t, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   set_meta("created_utc", t);
   set_meta("closed", "false");
-  if (sqlite3_prepare_v2(db_,
-                         "INSERT INTO samples(topic_id, writer, seq, source_ns, receive_ns, payload) "
-                         "VALUES (?, ?, ?, ?, ?, ?)",
-                         -1, &insert_, nullptr) != SQLITE_OK) {
+  if (sqlite3_prepare_v2(
+          db_,
+          "INSERT INTO samples(topic_id, writer, seq, source_ns, receive_ns, payload) "
+          "VALUES (?, ?, ?, ?, ?, ?)",
+          -1, &insert_, nullptr) != SQLITE_OK) {
     throw BagError(path.string() + ": " + err(db_));
   }
 }
@@ -132,11 +142,13 @@ std::size_t BagWriter::flush() {
   for (const Row& r : pending_) {
     sqlite3_reset(insert_);
     sqlite3_bind_int64(insert_, 1, r.topic_id);
-    sqlite3_bind_blob(insert_, 2, r.writer.data(), static_cast<int>(r.writer.size()), SQLITE_STATIC);
+    sqlite3_bind_blob(insert_, 2, r.writer.data(), static_cast<int>(r.writer.size()),
+                      SQLITE_STATIC);
     sqlite3_bind_int64(insert_, 3, static_cast<sqlite3_int64>(r.seq));
     sqlite3_bind_int64(insert_, 4, r.source_ns);
     sqlite3_bind_int64(insert_, 5, r.receive_ns);
-    sqlite3_bind_blob(insert_, 6, r.payload.data(), static_cast<int>(r.payload.size()), SQLITE_STATIC);
+    sqlite3_bind_blob(insert_, 6, r.payload.data(), static_cast<int>(r.payload.size()),
+                      SQLITE_STATIC);
     if (sqlite3_step(insert_) != SQLITE_DONE) {
       const std::string e = err(db_);
       sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
@@ -175,9 +187,15 @@ BagReader::BagReader(const std::filesystem::path& path) : path_(path) {
     while ((rc = sqlite3_step(st.s)) == SQLITE_ROW) {
       TopicInfo t;
       t.id = sqlite3_column_int64(st.s, 0);
-      t.name = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 1));
-      t.type = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 2));
-      t.qos = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 3));
+      // A NULL text is a damaged file, not a crash (found by fuzzing).
+      const auto* name = sqlite3_column_text(st.s, 1);
+      const auto* type = sqlite3_column_text(st.s, 2);
+      if (name == nullptr || type == nullptr) {
+        throw BagError(path.string() + ": is truncated or damaged: a topic without a name or type");
+      }
+      t.name = reinterpret_cast<const char*>(name);
+      t.type = reinterpret_cast<const char*>(type);
+      t.qos = text_or_empty(sqlite3_column_text(st.s, 3));
       topics_.push_back(std::move(t));
     }
     if (rc != SQLITE_DONE) throw BagError(path.string() + ": is truncated or damaged: " + err(db_));
@@ -221,7 +239,8 @@ void BagReader::fs_check_size() const {
 
 std::optional<std::string> BagReader::meta(const std::string& key) const {
   sqlite3_stmt* s = nullptr;
-  if (sqlite3_prepare_v2(db_, "SELECT value FROM meta WHERE key = ?", -1, &s, nullptr) != SQLITE_OK) {
+  if (sqlite3_prepare_v2(db_, "SELECT value FROM meta WHERE key = ?", -1, &s, nullptr) !=
+      SQLITE_OK) {
     const int code = sqlite3_errcode(db_);
     sqlite3_finalize(s);
     if (code == SQLITE_NOTADB) throw BagError(path_.string() + ": is not a uvms recording");
@@ -231,7 +250,7 @@ std::optional<std::string> BagReader::meta(const std::string& key) const {
   sqlite3_bind_text(s, 1, key.c_str(), -1, SQLITE_TRANSIENT);
   std::optional<std::string> out;
   const int rc = sqlite3_step(s);
-  if (rc == SQLITE_ROW) out = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
+  if (rc == SQLITE_ROW) out = text_or_empty(sqlite3_column_text(s, 0));
   sqlite3_finalize(s);
   if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
     throw BagError(path_.string() + ": is truncated or damaged: " + err(db_));
@@ -243,8 +262,7 @@ std::map<std::string, std::string> BagReader::all_meta() const {
   std::map<std::string, std::string> out;
   Stmt st(db_, "SELECT key, value FROM meta", path_);
   while (sqlite3_step(st.s) == SQLITE_ROW) {
-    out[reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0))] =
-        reinterpret_cast<const char*>(sqlite3_column_text(st.s, 1));
+    out[text_or_empty(sqlite3_column_text(st.s, 0))] = text_or_empty(sqlite3_column_text(st.s, 1));
   }
   return out;
 }
@@ -253,8 +271,7 @@ std::map<std::string, std::string> BagReader::types() const {
   std::map<std::string, std::string> out;
   Stmt st(db_, "SELECT name, idl FROM types", path_);
   while (sqlite3_step(st.s) == SQLITE_ROW) {
-    out[reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0))] =
-        reinterpret_cast<const char*>(sqlite3_column_text(st.s, 1));
+    out[text_or_empty(sqlite3_column_text(st.s, 0))] = text_or_empty(sqlite3_column_text(st.s, 1));
   }
   return out;
 }
@@ -278,10 +295,11 @@ std::uint64_t BagReader::count(std::int64_t topic_id) const {
 void BagReader::for_each(std::optional<std::int64_t> topic_id,
                          const std::function<bool(const Row&)>& f) const {
   Stmt st(db_,
-          topic_id ? "SELECT id, topic_id, writer, seq, source_ns, receive_ns, payload FROM samples "
-                     "WHERE topic_id = ? ORDER BY id"
-                   : "SELECT id, topic_id, writer, seq, source_ns, receive_ns, payload FROM samples "
-                     "ORDER BY id",
+          topic_id
+              ? "SELECT id, topic_id, writer, seq, source_ns, receive_ns, payload FROM samples "
+                "WHERE topic_id = ? ORDER BY id"
+              : "SELECT id, topic_id, writer, seq, source_ns, receive_ns, payload FROM samples "
+                "ORDER BY id",
           path_);
   if (topic_id) sqlite3_bind_int64(st.s, 1, *topic_id);
   Row r;

@@ -32,6 +32,7 @@ struct Options {
   std::string profiles;
   std::string vendor;  // empty: ud::default_vendor()
   std::string cyclone_config;
+  std::string security_dir;
 };
 
 // --domain, else $UVMS_DOMAIN, else 0 (as uvms-topic).
@@ -95,6 +96,7 @@ int run_play(const Options& o) {
   po.vendor = o.vendor.empty() ? ud::default_vendor() : *ud::parse_vendor(o.vendor);
   po.cyclone_config_file = o.cyclone_config.empty() ? ud::default_cyclone_config_file()
                                                     : std::filesystem::path(o.cyclone_config);
+  po.security_dir = o.security_dir;
   po.progress = &std::cout;
   ub::StopToken stop;
   ud::ShutdownSignals signals([&](int) { stop.request(); });
@@ -184,6 +186,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   ply->add_option("--cyclone-config", o.cyclone_config,
                   "Cyclone DDS XML (default: cyclonedds.xml beside the profiles)");
+  ply->add_option("--security-dir", o.security_dir,
+                  "play onto a secured domain with the identity 'replay' of this folder "
+                  "(uvms-compose security init)");
 
   auto* plt = app.add_subcommand("plot",
                                  "export the CSVs into DIR/csv and render the plots "

@@ -721,7 +721,9 @@ PlayResult play(const BagReader& bag, const PlayOptions& o, const StopToken& sto
                                 .profiles_file = o.profiles_file,
                                 .cyclone_config_file = o.cyclone_config_file,
                                 .name = "uvms-bag play",
-                                .user_data = dds::to_user_data({"", "replay"})});
+                                .user_data = dds::to_user_data({"", "replay"}),
+                                .security_dir = o.security_dir,
+                                .security_identity = "replay"});
   std::map<std::int64_t, std::unique_ptr<TopicPlayer>> players;
   for (const auto& name : names) {
     const TopicInfo& t = bag.topic(name);

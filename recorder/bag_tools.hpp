@@ -153,6 +153,8 @@ struct PlayOptions {
   dds::Vendor vendor = dds::Vendor::kFastdds;
   std::filesystem::path profiles_file;
   std::filesystem::path cyclone_config_file{};  ///< vendor cyclonedds
+  /// DDS Security: the identity "replay" of this folder (may write the recorded topics).
+  std::filesystem::path security_dir{};
   std::ostream* progress = nullptr;  ///< progress lines, if set
   double progress_every_s = 5.0;
   std::uint64_t ack_every = 256;  ///< --rate 0: wait for acknowledgements every N samples

@@ -29,6 +29,7 @@ struct Options {
   std::string profiles;
   std::string vendor;  // empty: ud::default_vendor()
   std::string cyclone_config;
+  std::string security_dir;  // DDS Security: the read-only identity "topic" of this folder
   std::string topic;
   long count = 0;        // 0 = until Ctrl-C
   double window_s = 1.0;
@@ -60,7 +61,9 @@ ud::Participant::Options participant_options(const Options& o, bool track) {
                                      : std::filesystem::path(o.cyclone_config),
           .name = "uvms-topic",
           .track_discovery = track,
-          .user_data = ud::to_user_data({"", "topic"})};
+          .user_data = ud::to_user_data({"", "topic"}),
+          .security_dir = o.security_dir,
+          .security_identity = "topic"};
 }
 
 // Calls f(spec) with the catalogue entry named `name`; false if there is none.
@@ -226,6 +229,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
     sub->add_option("--cyclone-config", o.cyclone_config,
                     "Cyclone DDS XML (default: cyclonedds.xml beside the profiles)");
+    sub->add_option("--security-dir", o.security_dir,
+                    "join a secured domain (dds.security: on) with the read-only identity "
+                    "'topic' of this folder (uvms-compose security init)");
   };
   auto* list = app.add_subcommand("list", "topics seen on the domain, with writer/reader counts");
   add_common(list);

@@ -118,6 +118,27 @@ TEST(Loader, UnknownKey) {
             "test.yaml:4: processes[0].cpu: unknown key (did you mean 'cpus'?)");
 }
 
+// Found by fuzzing (tests/fuzz/corpus/scenario/stray_comma.yaml): yaml-cpp 0.7 returns empty
+// documents for ever after a ',' in block context; LoadAll ran out of memory.
+TEST(Loader, AStrayCommaIsAnErrorNotAHang) {
+  EXPECT_EQ(parse_error("seed: 1\n,\n"), "test.yaml:2: malformed YAML: end of map not found");
+  EXPECT_EQ(parse_error("- a\n,\n"), "test.yaml:2: expected a single YAML document, found another");
+}
+
+// Found by fuzzing (tests/fuzz/corpus/scenario/alias_bomb.yaml): six lines of nested aliases
+// took 4 GB and minutes to walk. Aliases are refused before the document is built.
+TEST(Loader, AliasesAreRefusedAtTheirLine) {
+  EXPECT_EQ(parse_error("a: &a 3\nseed: *a\n"),
+            "test.yaml:2: YAML aliases (*name) are not supported; write the value out");
+  std::string bomb = "a: &a [1, 1, 1, 1, 1, 1, 1, 1]\n";
+  for (char c = 'b'; c <= 'j'; ++c) {
+    bomb += std::string(1, c) + ": &" + c + " [";
+    for (int i = 0; i < 8; ++i) bomb += std::string(i ? ", *" : "*") + static_cast<char>(c - 1);
+    bomb += "]\n";
+  }
+  EXPECT_EQ(parse_error(bomb), "test.yaml:2: YAML aliases (*name) are not supported; write the value out");
+}
+
 TEST(Loader, UnknownKeyIsReportedBeforeTheMissingKeyItCauses) {
   EXPECT_EQ(parse_error("processes:\n  - nmae: a\n    command: b\n"),
             "test.yaml:2: processes[0].nmae: unknown key (did you mean 'name'?)");
@@ -210,7 +231,7 @@ TEST(Loader, TopLevelMustBeOneMap) {
   EXPECT_EQ(parse_error("- a\n- b\n"), "test.yaml:1: expected a map at the top level");
   EXPECT_EQ(parse_error("\n\nhello\n"), "test.yaml:1: expected a map at the top level");
   EXPECT_EQ(parse_error("seed: 1\n---\nseed: 2\n"),
-            "test.yaml:3: expected a single YAML document, found 2");
+            "test.yaml:2: expected a single YAML document, found another");  // the ---
 }
 
 TEST(Loader, DuplicateProcessNames) {
