@@ -6,9 +6,9 @@
 // lockstep: answers every state k in order, with estimate k-1 (the observer runs in parallel,
 //   one sample behind), on the DDS receive thread when that estimate (and any gains due) are
 //   already here, else from the main thread; it waits for that estimate up to half of
-//   dds.liveness_timeout_s (wall clock),
-//   then runs degraded with tau_c = 0 (counted; the run is no longer deterministic) and
-//   takes estimates again as soon as they come back.
+//   dds.liveness_timeout_s (wall clock), then runs degraded (counted; the run is no longer
+//   deterministic) on the last valid estimate while it is younger than the liveness timeout in
+//   states, then with tau_c = 0, and takes estimates again as soon as they come back.
 // realtime: a fixed-rate loop on absolute deadlines at realtime.controller_phase_us after the
 //   plant's tick (node/rate_loop.hpp): the newest state, waited for up to
 //   realtime.input_wait_us, with estimate k-1 (else the newest older one); overruns, late
@@ -24,7 +24,8 @@
 // Both use control::Controller and the step protocol's rules (lockstep/protocol.hpp: the
 // estimate k-1 rule, tau_c = 0 without one, the command's status flags; a command the law could
 // not compute is flagged kCommandInvalid and the plant applies its safe command), as the
-// in-process harness does. Non-finite estimates are refused and counted (estimates_rejected).
+// in-process harness does. Every sample passes the node's gates first (node/intake.hpp):
+// non-finite, out-of-range and foreign samples never reach the controller (metrics "rejected").
 #include <algorithm>
 #include <chrono>
 #include <cmath>

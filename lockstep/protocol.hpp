@@ -8,9 +8,10 @@
 //          command k (or its safe command) -> estimate k from state k -> the plant steps.
 //
 // - Estimates: the controller answers state k with estimate k-1 (EstimateBook::for_state).
-//   In realtime, if it has not come, the newest older one within a window (for_state_realtime).
-//   A non-finite estimate is treated as missing. None: tau_c = 0 and the command says so
-//   (CommandStatus::no_estimate, degraded).
+//   If it has not come (late, or refused at the node's edge), the last valid one while it is
+//   younger than dds.liveness_timeout_s in states (for_state_realtime), in both clocks and in
+//   the harness; then none: tau_c = 0 and the command says so (CommandStatus::no_estimate,
+//   degraded). A non-finite estimate is treated as missing.
 // - Commands: the lockstep plant steps with the command that answers the state it published
 //   (match_command); older ones are stale, newer ones from the future. In realtime it steps with
 //   the newest command (RealtimeCommands), and with its safe command once there is none or the

@@ -30,11 +30,11 @@ SampleLimits sample_limits(const config::Scenario& s) {
 }
 
 WriterRule writer_rule(std::string_view topic) {
-  if (topic == "uvms/state" || topic == "uvms/truth") return {"plant", true};
-  if (topic == "uvms/estimate") return {"observer", true};
-  if (topic == "uvms/command" || topic == "uvms/reference") return {"controller", true};
-  if (topic == "uvms/gains") return {"optimizer", false};
-  return {"", false};  // uvms/health: every node of the run
+  if (topic == "uvms/state" || topic == "uvms/truth") return {{"plant"}, true};
+  if (topic == "uvms/estimate") return {{"observer"}, true};
+  if (topic == "uvms/command" || topic == "uvms/reference") return {{"controller"}, true};
+  if (topic == "uvms/gains") return {{"optimizer"}, false};
+  return {{}, false};  // uvms/health: every node of the run
 }
 
 Intake::Intake(dds::Participant& p, Identity self, SampleLimits limits)
@@ -54,7 +54,8 @@ std::optional<bool> Intake::entitled(const TopicGate& g, const dds::Guid& writer
   const auto id = parse_user_data(*data);
   if (!id) return false;
   if (!self_.run.empty() && id->run != self_.run) return false;
-  return g.rule.role.empty() || id->role == g.rule.role;
+  return g.rule.roles.empty() ||
+         std::find(g.rule.roles.begin(), g.rule.roles.end(), id->role) != g.rule.roles.end();
 }
 
 bool Intake::accept_writer(TopicGate& g, const dds::Guid& writer) {

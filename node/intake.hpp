@@ -38,8 +38,8 @@ using dds::to_user_data;
 
 /// Which writers a topic's gate accepts.
 struct WriterRule {
-  std::string role;    ///< the role that writes the topic; empty: any role of the run
-  bool single = true;  ///< bind to one writer (false: every writer of the role)
+  std::vector<std::string> roles;  ///< the roles that write the topic; empty: any role of the run
+  bool single = true;              ///< bind to one writer (false: every writer of the role)
 };
 /// The rule of each topic (uvms/state -> the plant, single; uvms/gains -> optimizers, all; ...).
 WriterRule writer_rule(std::string_view topic);

@@ -25,14 +25,14 @@
 #include <CLI/CLI.hpp>
 
 #include "config/loader.hpp"
-#include "lockstep/gains.hpp"
-#include "lockstep/snapshot.hpp"
 #include "dds/convert.hpp"
 #include "dds/endpoint.hpp"
-#include "node/gains_message.hpp"
-#include "node/node.hpp"
+#include "lockstep/gains.hpp"
+#include "lockstep/snapshot.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
+#include "node/gains_message.hpp"
+#include "node/node.hpp"
 #include "optimizer/compare.hpp"
 #include "optimizer/solver.hpp"
 
@@ -90,12 +90,12 @@ class OptimizerNode {
     nominal_.emplace(uvms::model::nominal_params(truth_, s_));
     solver_.emplace(*nominal_, s_, instance_);
     auto& p = rt_.participant();
-    references_.emplace(p, ud::topics::kReference, ud::topics::kReference.reader_all_profile, ud::EndpointOptions{},
-                        rt_.intake().gate(ud::topics::kReference));
-    estimates_.emplace(p, ud::topics::kEstimate, ud::topics::kEstimate.reader_all_profile, ud::EndpointOptions{},
-                       rt_.intake().gate(ud::topics::kEstimate));
-    gains_in_.emplace(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile, ud::EndpointOptions{},
-                      rt_.intake().gate(ud::topics::kGains));
+    references_.emplace(p, ud::topics::kReference, ud::topics::kReference.reader_all_profile,
+                        ud::EndpointOptions{}, rt_.intake().gate(ud::topics::kReference));
+    estimates_.emplace(p, ud::topics::kEstimate, ud::topics::kEstimate.reader_all_profile,
+                       ud::EndpointOptions{}, rt_.intake().gate(ud::topics::kEstimate));
+    gains_in_.emplace(p, ud::topics::kGains, ud::topics::kGains.reader_all_profile,
+                      ud::EndpointOptions{}, rt_.intake().gate(ud::topics::kGains));
     gains_out_.emplace(p, ud::topics::kGains);
     // Reference 0 and estimate 0 must not be lost (VOLATILE streams): our readers match their
     // writers before we subscribe to uvms/state, which the plant counts before it publishes
@@ -104,8 +104,8 @@ class OptimizerNode {
     const auto discovery = seconds(s_.dds.discovery_timeout_s);
     references_->wait_for_writers(1, discovery);
     estimates_->wait_for_writers(1, discovery);
-    states_.emplace(p, ud::topics::kState, ud::topics::kState.reader_all_profile, ud::EndpointOptions{},
-                    rt_.intake().gate(ud::topics::kState));
+    states_.emplace(p, ud::topics::kState, ud::topics::kState.reader_all_profile,
+                    ud::EndpointOptions{}, rt_.intake().gate(ud::topics::kState));
     msg_.vehicle(s_.vehicle);
     msg_.instance(static_cast<std::uint32_t>(instance_));
     msg_.algorithm(static_cast<uvms::Algorithm>(static_cast<int>(s_.optimizer.algorithm) + 1));
@@ -138,10 +138,14 @@ class OptimizerNode {
     estimates_->take_all([&](const uvms::Estimate& m) {
       if (m.vehicle() == s_.vehicle) snapshots_.add_estimate(m.state_seq(), vec12(m.tau_c()));
     });
+    // Kept for lockstep migration only (realtime never migrates): the book grew by every
+    // gains message of the run in realtime, 0.6 MB a minute (bench/soak.sh).
     gains_in_->take_all([&](const uvms::Gains& m) {
-      if (m.vehicle() == s_.vehicle) book_.add(un::from_message(m));
+      if (migrates() && m.vehicle() == s_.vehicle) book_.add(un::from_message(m));
     });
   }
+
+  bool migrates() const { return lockstep_ && instances_ >= 2; }
 
   // Lockstep migration: the other instances' solutions of period n - 1.
   std::vector<std::vector<double>> migrants(std::uint64_t n) {
@@ -160,7 +164,6 @@ class OptimizerNode {
     if (others() < instances_ - 1) ++late_migrations_;
     out = uvms::lockstep::migrants(book_, n, instance_, solver_->evaluator());
     migrations_ += out.size();
-    book_.forget_before(n - 1);
     return out;
   }
 
@@ -173,11 +176,12 @@ class OptimizerNode {
       // (+ 1: this process's own migration reader matches its writer too.)
       const auto want =
           uvms::config::state_readers_in_graph(s_) + static_cast<std::size_t>(instances_);
-      gains_out_->wait_for_readers(want, std::min(seconds(s_.dds.discovery_timeout_s),
-                                                  std::chrono::nanoseconds(2s)));
+      gains_out_->wait_for_readers(
+          want, std::min(seconds(s_.dds.discovery_timeout_s), std::chrono::nanoseconds(2s)));
     }
     const std::uint64_t n = lockstep_ ? schedule_.period_of_solve_step(snap.state_seq) : solves_;
     const auto mig = migrants(n);
+    if (n > 0) book_.forget_before(n - 1);  // every period, also one whose migration was skipped
     const auto t0 = Clock::now();
     const uvms::opt::Solution sol = solver_->solve(snap, n, mig);
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -208,11 +212,14 @@ class OptimizerNode {
     m["below_seed_solves"] = below_seed_;
     m["migrants_used"] = migrations_;
     m["late_migrations"] = late_migrations_;
-    m["solve_ms"] = {{"p50", percentile(solve_ms_, 0.5)}, {"p99", percentile(solve_ms_, 0.99)},
-                     {"max", solve_ms_.empty() ? 0.0 : *std::max_element(solve_ms_.begin(), solve_ms_.end())}};
+    m["solve_ms"] = {
+        {"p50", percentile(solve_ms_, 0.5)},
+        {"p99", percentile(solve_ms_, 0.99)},
+        {"max", solve_ms_.empty() ? 0.0 : *std::max_element(solve_ms_.begin(), solve_ms_.end())}};
     m["evals_p50"] = percentile(evals_, 0.5);
-    m["gamma"] = {{"p50", percentile(gammas_, 0.5)},
-                  {"min", gammas_.empty() ? 0.0 : *std::min_element(gammas_.begin(), gammas_.end())}};
+    m["gamma"] = {
+        {"p50", percentile(gammas_, 0.5)},
+        {"min", gammas_.empty() ? 0.0 : *std::min_element(gammas_.begin(), gammas_.end())}};
     if (instance_ == 0) {  // one instance speaks for the run's summary.json
       auto& sum = rt_.metrics()["summary"];
       sum["algorithm"] = std::string(uvms::config::enum_name(s_.optimizer.algorithm));
@@ -266,7 +273,8 @@ int run_tool(int argc, char** argv) {
       uvms::opt::CompareArgs a;
       app.add_option("--out", a.out, "output folder (compare.json, fig8_compare.png)")->required();
       app.add_option("--algorithms", a.algorithms, "subset (default: all)")->delimiter(',');
-      app.add_option("--max-evals", a.max_evals, "budget per solve (default: compare.max_evals, else optimizer.max_evals)");
+      app.add_option("--max-evals", a.max_evals,
+                     "budget per solve (default: compare.max_evals, else optimizer.max_evals)");
       app.add_flag("--full-budget", a.full_budget, "Table 4's full budget on 3 snapshots");
       app.add_flag("--quiet", a.quiet, "no progress lines");
       app.parse(argc - 1, argv + 1);
@@ -301,7 +309,8 @@ int run_tool(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc > 1 && (std::strcmp(argv[1], "compare") == 0 || std::strcmp(argv[1], "solve-bench") == 0)) {
+  if (argc > 1 &&
+      (std::strcmp(argv[1], "compare") == 0 || std::strcmp(argv[1], "solve-bench") == 0)) {
     return run_tool(argc, argv);
   }
   return un::run_node(argc, argv,

@@ -8,11 +8,11 @@
 // source and reception timestamps), serialises it as on the wire and buffers it; every
 // recorder.flush_ms it commits the buffer in one transaction, so a crash or SIGKILL loses at
 // most that much. Sequence numbers are checked per writer from 1: a gap (or a late first
-// sample) is a lost sample, counted and reported (never silent). A backlog (samples received by DDS but not yet taken) above
-// kBacklogWarn puts health in degraded with the figure. On SIGINT/SIGTERM it keeps draining
-// until recorder.quiet_ms pass without a sample (the other nodes stop at the same time), then
-// commits, marks the file closed and writes its metrics: summary.topics (recorded, lost per
-// topic) and summary.recorder (backlog_max, cpu_share).
+// sample) is a lost sample, counted and reported (never silent). A backlog (samples received by DDS
+// but not yet taken) above kBacklogWarn puts health in degraded with the figure. On SIGINT/SIGTERM
+// it keeps draining until recorder.quiet_ms pass without a sample (the other nodes stop at the same
+// time), then commits, marks the file closed and writes its metrics: summary.topics (recorded, lost
+// per topic) and summary.recorder (backlog_max, cpu_share).
 #include <time.h>
 
 #include <chrono>
@@ -47,7 +47,7 @@ double cpu_seconds() {
 
 struct TopicStats {
   std::uint64_t recorded = 0;
-  std::uint64_t gaps = 0;        // missing DDS sequence numbers, per writer
+  std::uint64_t gaps = 0;  // missing DDS sequence numbers, per writer
   std::uint64_t writers = 0;
 };
 
@@ -69,6 +69,14 @@ template <class T>
 std::string_view whole_stream_profile(const ud::TopicSpec<T>& spec) {
   return spec.writer_profile == "stream_writer" ? std::string_view("stream_reader_history")
                                                 : spec.reader_all_profile;
+}
+
+// The recorder takes a topic from its owner and from uvms-bag play (role replay), so that a
+// recording played back records again (node/intake.hpp).
+uvms::node::WriterRule recorded_rule(std::string_view topic) {
+  auto rule = uvms::node::writer_rule(topic);
+  if (!rule.roles.empty()) rule.roles.push_back("replay");
+  return rule;
 }
 
 template <class T>
@@ -144,9 +152,10 @@ int run(un::NodeRuntime& rt) {
     using T = typename std::decay_t<decltype(spec)>::Type;
     const std::string type(uvms::msg::TypeTraits<T>::kName);
     bag.add_type(type, std::string(uvms::msg::kIdlText));
-    const std::int64_t id = bag.add_topic(std::string(spec.name), type, std::string(spec.reader_all_profile));
-    channels.push_back(std::make_unique<TypedChannel<T>>(rt.participant(), spec, id,
-                                                        rt.intake().gate(spec)));
+    const std::int64_t id =
+        bag.add_topic(std::string(spec.name), type, std::string(spec.reader_all_profile));
+    channels.push_back(std::make_unique<TypedChannel<T>>(
+        rt.participant(), spec, id, rt.intake().gate(spec, recorded_rule(spec.name))));
   });
   rt.health().set_state(uvms::NODE_RUNNING, "recording to " + file.string());
 
@@ -180,8 +189,8 @@ int run(un::NodeRuntime& rt) {
     if (now - last_flush >= flush_every) {
       const auto t0 = Clock::now();
       if (bag.flush() > 0) ++flushes;
-      flush_ms_max = std::max(
-          flush_ms_max, std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      flush_ms_max = std::max(flush_ms_max,
+                              std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       last_flush = Clock::now();
     }
     if (rt.stop_requested()) {
@@ -202,7 +211,8 @@ int run(un::NodeRuntime& rt) {
   for (const auto& c : channels) {
     const std::uint64_t lost = c->stats.gaps + c->lost();
     lost_total += lost;
-    sum["topics"][c->name] = {{"recorded", c->stats.recorded}, {"lost", lost}, {"writers", c->stats.writers}};
+    sum["topics"][c->name] = {
+        {"recorded", c->stats.recorded}, {"lost", lost}, {"writers", c->stats.writers}};
   }
   sum["recorder"] = {{"file", file.string()},
                      {"backlog_max", backlog_max},
@@ -221,9 +231,10 @@ int run(un::NodeRuntime& rt) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return un::run_node(argc, argv,
-                      {.name = "recorder",
-                       .about = "uvms-recorder: records every uvms/* topic into one SQLite file "
-                                "(recorder.file, else $UVMS_RUN_DIR/run.db); read it with uvms-bag"},
-                      run);
+  return un::run_node(
+      argc, argv,
+      {.name = "recorder",
+       .about = "uvms-recorder: records every uvms/* topic into one SQLite file "
+                "(recorder.file, else $UVMS_RUN_DIR/run.db); read it with uvms-bag"},
+      run);
 }
