@@ -540,14 +540,9 @@ class Run {
       say("warning: recorder.plots: uvms-bag not found; no plots");
       return;
     }
-    auto quote = [](const std::string& a) {
-      std::string q = "'";
-      for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-      return q + "'";
-    };
-    const std::string cmd = quote(bag->string()) + " plot " + quote(db.string()) + " --out " +
-                            quote((out_ / "plots").string()) + " >" +
-                            quote((out_ / "logs" / "plots.log").string()) + " 2>&1";
+    const std::string cmd = shell_quote(bag->string()) + " plot " + shell_quote(db.string()) +
+                            " --out " + shell_quote((out_ / "plots").string()) + " >" +
+                            shell_quote((out_ / "logs" / "plots.log").string()) + " 2>&1";
     say("rendering plots into " + (out_ / "plots").string());
     const int rc = std::system(cmd.c_str());
     plots_ = rc == 0 ? (out_ / "plots").string() : "failed: see logs/plots.log";
