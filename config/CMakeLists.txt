@@ -4,6 +4,7 @@ add_library(uvms_config STATIC
   defaults_printer.cpp
   loader.cpp
   metrics.cpp
+  network.cpp
   node_cli.cpp
   overrides.cpp
   scenario.cpp

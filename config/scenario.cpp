@@ -14,6 +14,8 @@
 
 namespace uvms::config {
 
+void validate_hosts(SectionChecker& c, const Scenario& s);  // network.cpp
+
 void Validate(SectionChecker& c, const ProcessConfig& s) {
   const bool valid_chars = std::all_of(s.name.begin(), s.name.end(), [](char ch) {
     return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-';
@@ -136,6 +138,7 @@ void Validate(SectionChecker& c, const Scenario& s) {
       c.fail({"processes", i, "name"}, "duplicate process name '" + s.processes[i].name + "'");
     }
   }
+  validate_hosts(c, s);
 }
 
 void Validate(SectionChecker& c, const HinfSection& s) {

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -31,6 +32,8 @@ enum class Clock { kLockstep, kRealtime };
 enum class DdsVendor { kFastdds, kCyclonedds };
 /// dds.security: off, or on (DDS Security from dds.security_dir).
 enum class Security { kOff, kOn };
+/// dds.discovery: unicast peers, or the Fast DDS discovery server (DESIGN.md section 10.6).
+enum class DiscoveryMode { kPeers, kServer };
 /// A process entry's vendor: the graph's (dds.vendor) unless named.
 enum class ProcessVendor { kDefault, kFastdds, kCyclonedds };
 enum class RestartPolicy { kNever, kOnFailure };
@@ -48,6 +51,10 @@ struct EnumTraits<DdsVendor> {
 template <>
 struct EnumTraits<Security> {
   static constexpr std::array<std::string_view, 2> kNames{"off", "on"};
+};
+template <>
+struct EnumTraits<DiscoveryMode> {
+  static constexpr std::array<std::string_view, 2> kNames{"peers", "server"};
 };
 template <>
 struct EnumTraits<ProcessVendor> {
@@ -83,6 +90,12 @@ struct DdsConfig {
   // node may write only its own topics.
   Security security = Security::kOff;
   std::string security_dir{};  ///< relative: to the current directory
+  // The network (DESIGN.md section 10.6). With hosts:, each process uses its host's address
+  // and the peers are every host's address (uvms-compose up --host writes them here).
+  std::vector<std::string> interfaces{"127.0.0.1"};  ///< IPv4 addresses or interface names
+  std::vector<std::string> peers{};                  ///< IPv4; empty: the interfaces'
+  DiscoveryMode discovery = DiscoveryMode::kPeers;
+  std::string discovery_server{};  ///< ADDRESS[:PORT]; empty: see Visit
 
   bool operator==(const DdsConfig&) const = default;
 };
@@ -120,7 +133,23 @@ void Visit(Archive& a, DdsConfig& s) {
   a.Field("security_dir", s.security_dir,
           {.help = "the folder uvms-compose security init made (relative: to the current "
                    "directory)"});
+  a.Field("interfaces", s.interfaces,
+          {.help = "IPv4 addresses or interface names (lo, eth0) every participant sends and "
+                   "listens on; with hosts:, each process uses its host's address instead"});
+  a.Field("peers", s.peers,
+          {.help = "IPv4 addresses probed for participants (discovery: peers); empty: the "
+                   "interfaces' addresses, and with hosts: every host's address"});
+  a.Field("discovery", s.discovery,
+          {.help = "peers (unicast to dds.peers) or server (the Fast DDS discovery server, "
+                   "started by uvms-compose as the process 'discovery'; Fast DDS only)"});
+  a.Field("discovery_server", s.discovery_server,
+          {.help = "ADDRESS[:PORT] of the discovery server (port 11811 if left out); empty: "
+                   "the first interface's address, or with hosts: the recorder's host"});
 }
+
+/// Validates the peers' and the discovery server's addresses (interface names: Validate of
+/// Scenario, which knows whether hosts: replaces them).
+void Validate(SectionChecker& c, const DdsConfig& s);
 
 /// `realtime:` the phase-aligned fixed-rate loops of clock: realtime (DESIGN.md section 10.3).
 /// Every loop ticks on one grid of CLOCK_MONOTONIC (origin: uvms-compose's UVMS_EPOCH_NS, else
@@ -172,6 +201,7 @@ struct ProcessConfig {
   int priority = 0;
   int nice = 0;
   ProcessVendor vendor = ProcessVendor::kDefault;
+  std::string host{};  ///< a name of hosts:; required when hosts: is given
 
   bool operator==(const ProcessConfig&) const = default;
 };
@@ -216,6 +246,23 @@ void Visit(Archive& a, ProcessConfig& s) {
   a.Field("vendor", s.vendor,
           {.help = "DDS implementation of this process (uvms nodes and tools): default = "
                    "dds.vendor; the vendors interoperate on one domain"});
+  a.Field("host", s.host,
+          {.help = "the host (a name of hosts:) this process runs on; uvms-compose up --host "
+                   "NAME starts that host's processes"});
+}
+
+/// One entry of `hosts:` (DESIGN.md section 10.6): a machine of a run split across hosts.
+struct HostConfig {
+  std::string name{};
+  std::string address{};  ///< IPv4: its participants' interface, and a peer of every host
+
+  bool operator==(const HostConfig&) const = default;
+};
+
+template <class Archive>
+void Visit(Archive& a, HostConfig& s) {
+  a.Field("name", s.name, {.help = "host name: 1-31 of a-z 0-9 _ -", .required = true});
+  a.Field("address", s.address, {.help = "its IPv4 address", .required = true});
 }
 
 /// The policy, priority and nice value a process runs with once `auto` and 0 are resolved.
@@ -253,6 +300,7 @@ struct Scenario {
   RecorderSection recorder{};
   RealtimeSection realtime{};
   DdsConfig dds{};
+  std::vector<HostConfig> hosts{};
   std::vector<ProcessConfig> processes{};
 
   /// File the scenario was loaded from (not a YAML key); empty for parsed text.
@@ -289,6 +337,9 @@ void Visit(Archive& a, Scenario& s) {
   a.Field("realtime", s.realtime,
           {.help = "phase-aligned fixed-rate loops of clock: realtime (DESIGN.md 10.3)"});
   a.Field("dds", s.dds, {.help = "DDS settings"});
+  a.Field("hosts", s.hosts,
+          {.help = "machines of a run split across hosts: name and IPv4 address; each process "
+                   "then names its host"});
   a.Field("processes", s.processes, {.help = "processes to start, in start order"});
 }
 
@@ -306,6 +357,39 @@ std::filesystem::path resolve_cyclone_config(const Scenario& scenario);
 
 /// The installed data folder, e.g. /usr/local/share/uvms.
 std::filesystem::path installed_data_dir();
+
+/// The network a participant of this scenario uses (DESIGN.md section 10.6): dds.interfaces
+/// with names resolved to addresses, the peers (dds.peers, else the interfaces'), the
+/// discovery server, and the participant indices every participant probes. Throws ConfigError.
+struct NetworkPlan {
+  std::vector<std::string> interfaces;  ///< IPv4
+  std::vector<std::string> peers;       ///< IPv4
+  bool server = false;                  ///< dds.discovery: server
+  std::string server_address;
+  int server_port = 11811;
+  int participants = 32;
+};
+NetworkPlan network_plan(const Scenario& scenario);
+
+/// The IPv4 address of this host's interface `name`, or `name` itself when it is an IPv4
+/// address; nullopt when there is no such interface.
+std::optional<std::string> interface_address(const std::string& name);
+/// This host's interfaces with an IPv4 address ("lo 127.0.0.1, eth0 10.0.0.2").
+std::string interface_list();
+
+/// How many DDS participants a graph has at most: its processes (an optimiser entry counts
+/// optimizer.instances), one uvms-compose per host and 8 for tools, at least 32: every
+/// participant probes that many participant indices per peer (dds/network.hpp).
+int participants_in_graph(const Scenario& scenario);
+
+/// The scenario as host `host` runs it: its address as the interface, every host's address
+/// as a peer (after dds.peers), the discovery server's address filled in. The processes stay
+/// the whole graph's (the nodes count their peers from it). Throws ConfigError for a host
+/// not in hosts:.
+Scenario scenario_for_host(Scenario scenario, const std::string& host);
+
+/// The host of the discovery server (the recorder's, else the first host's); "" without hosts.
+std::string discovery_host(const Scenario& scenario);
 
 /// How many processes of the graph run `command` (by file name, e.g. "uvms-controller").
 std::size_t processes_in_graph(const Scenario& scenario, std::string_view command);

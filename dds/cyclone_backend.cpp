@@ -44,7 +44,8 @@ class Domains {
       if (e < 0) {
         domains_.erase(id);
         throw DdsError("cannot create Cyclone DDS domain " + std::to_string(id) + " from '" +
-                       config + "': " + why(e) + " (Cyclone logged the details)");
+                       config.substr(0, config.find(',')) + "' and its network: " + why(e) +
+                       " (Cyclone logged the details)");
       }
       d.entity = e;
     }
@@ -75,14 +76,16 @@ Domains& domains() {
 
 // Our configuration first, then the user's $CYCLONEDDS_URI: Cyclone applies the sources in
 // order, so a setting of the user's wins over ours.
-std::string domain_config(const std::filesystem::path& file) {
+std::string domain_config(const std::filesystem::path& file, const Network& network) {
   if (file.empty()) {
     throw DdsError("dds.vendor cyclonedds needs its configuration file (dds.cyclone_config_file)");
   }
   if (!std::filesystem::exists(file)) {
     throw DdsError("Cyclone DDS configuration file '" + file.string() + "' does not exist");
   }
-  std::string config = "file://" + std::filesystem::absolute(file).string();
+  // The file, then the network generated from the options (the file has none), then the user.
+  std::string config = "file://" + std::filesystem::absolute(file).string() + "," +
+                       cyclone_network_xml(network);
   if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri != nullptr && *uri != '\0') {
     config += ",";
     config += uri;
@@ -130,7 +133,7 @@ class CycloneParticipant final : public ParticipantImpl {
     if (!std::filesystem::exists(o.profiles_file)) {
       throw DdsError("DDS profiles file '" + o.profiles_file.string() + "' does not exist");
     }
-    domains().acquire(o.domain, domain_config(o.cyclone_config_file));
+    domains().acquire(o.domain, domain_config(o.cyclone_config_file, o.network));
     std::unique_ptr<dds_qos_t, QosDeleter> q(dds_create_qos());
     dds_qset_entity_name(q.get(), o.name.c_str());
     if (!o.user_data.empty()) dds_qset_userdata(q.get(), o.user_data.data(), o.user_data.size());

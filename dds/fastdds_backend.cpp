@@ -77,6 +77,31 @@ void load_profiles_once(const std::filesystem::path& file) {
   loaded.insert(key);
 }
 
+// The network part of a participant's QoS, from the profile generated for it
+// (fastdds_network_xml), loaded once per distinct network.
+fdds::DomainParticipantQos network_qos(const Network& n) {
+  static std::mutex m;
+  static std::map<std::string, std::string> loaded;  // XML -> profile name
+  std::lock_guard lk(m);
+  const std::string probe = fastdds_network_xml(n, "uvms_network");
+  auto it = loaded.find(probe);
+  if (it == loaded.end()) {
+    const std::string name = "uvms_network_" + std::to_string(loaded.size());
+    const std::string xml = fastdds_network_xml(n, name);
+    if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_string(
+            xml.c_str(), xml.size()) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("cannot load the generated DDS network profile (Fast DDS logged why)");
+    }
+    it = loaded.emplace(probe, name).first;
+  }
+  fdds::DomainParticipantQos qos;
+  if (fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(
+          it->second, qos) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("the generated DDS network profile '" + it->second + "' did not load");
+  }
+  return qos;
+}
+
 }  // namespace
 
 namespace {
@@ -169,6 +194,15 @@ class FastParticipant final : public ParticipantImpl {
                      o.profiles_file.string() + "'");
     }
     qos.name(o.name);
+    {  // interfaces, peers or discovery server: generated from o.network, not the file
+      const fdds::DomainParticipantQos net = network_qos(o.network);
+      qos.transport() = net.transport();
+      auto& b = qos.wire_protocol().builtin;
+      b.initialPeersList = net.wire_protocol().builtin.initialPeersList;
+      b.discovery_config.discoveryProtocol = net.wire_protocol().builtin.discovery_config.discoveryProtocol;
+      b.discovery_config.m_DiscoveryServers =
+          net.wire_protocol().builtin.discovery_config.m_DiscoveryServers;
+    }
     if (!o.user_data.empty()) {
       qos.user_data().data_vec(
           std::vector<eprosima::fastrtps::rtps::octet>(o.user_data.begin(), o.user_data.end()));

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "dds/network.hpp"
+
 namespace uvms::dds {
 
 namespace detail {
@@ -53,6 +55,8 @@ class Participant {
     /// (ca.pem, governance.p7s, NAME.pem, NAME.key, NAME.permissions.p7s). Empty: no security.
     std::filesystem::path security_dir{};
     std::string security_identity{};  ///< NAME: this participant's certificate in security_dir
+    /// Interfaces, peers and discovery (dds/network.hpp); the default is loopback.
+    Network network{};
   };
 
   /// Throws DdsError with a one-line reason on failure.

@@ -17,6 +17,12 @@ std::filesystem::path default_profiles_file();
 /// else cyclonedds.xml beside the default profiles file.
 std::filesystem::path default_cyclone_config_file();
 
+/// The network of tools run without a scenario: loopback, or $UVMS_DDS_INTERFACES and
+/// $UVMS_DDS_PEERS (comma-separated IPv4 addresses; the peers default to the interfaces),
+/// $UVMS_DDS_DISCOVERY_SERVER (ADDRESS[:PORT]: a client of that Fast DDS discovery server)
+/// and $UVMS_DDS_PARTICIPANTS (participant indices probed, 32). Bad values throw DdsError.
+Network default_network();
+
 /// "fastdds" or "cyclonedds"; nullopt for anything else.
 std::optional<Vendor> parse_vendor(std::string_view name);
 std::string_view vendor_name(Vendor v);

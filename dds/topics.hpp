@@ -42,6 +42,9 @@ inline constexpr TopicSpec<uvms::Gains> kGains{"uvms/gains", "latched_writer", "
                                                "latched_reader_all"};
 inline constexpr TopicSpec<uvms::Health> kHealth{"uvms/health", "latched_writer",
                                                  "latched_reader", "latched_reader_all"};
+/// Host to host (uvms-compose only, not in for_each_topic: never recorded).
+inline constexpr TopicSpec<uvms::Report> kReport{"uvms/report", "latched_writer",
+                                                 "latched_reader", "latched_reader_all"};
 }  // namespace topics
 
 template <class T>

@@ -103,6 +103,7 @@ NodeRuntime::NodeRuntime(const config::NodeArgs& args, config::Scenario scenario
   if (o.vendor == Vendor::kCyclonedds) {
     o.cyclone_config_file = config::resolve_cyclone_config(scenario_);
   }
+  o.network = network_options(scenario_);
   participant_ = std::make_unique<Participant>(o);
   health_ = std::make_unique<HealthPublisher>(*participant_, scenario_.vehicle, args_.name,
                                               health_period(scenario_.dds.liveness_timeout_s));
@@ -232,6 +233,18 @@ int run_node(int argc, char** argv, const NodeDescription& d,
   }
   if (!written) write_metrics();
   return rc;
+}
+
+dds::Network network_options(const config::Scenario& s) {
+  const config::NetworkPlan plan = config::network_plan(s);
+  dds::Network n;
+  n.interfaces = plan.interfaces;
+  n.peers = plan.peers;
+  n.participants = plan.participants;
+  n.discovery = plan.server ? dds::Discovery::kServer : dds::Discovery::kPeers;
+  n.server_address = plan.server_address;
+  n.server_port = plan.server_port;
+  return n;
 }
 
 }  // namespace uvms::node

@@ -104,6 +104,10 @@ nlohmann::json loop_metrics(const RateLoopStats& stats);
 /// it, or the loops' readers, which request it, do not match that writer.
 dds::EndpointOptions stream_deadline(const config::Scenario& s);
 
+/// The participant's network from the scenario (config::network_plan: interfaces, peers,
+/// discovery server, participant indices). Throws ConfigError.
+dds::Network network_options(const config::Scenario& s);
+
 /// Parses the command line, loads the scenario, creates the participant and health, runs
 /// body, writes the metrics file and maps failures to a one-line message and exit code:
 /// 0 ok, 1 runtime failure, 2 bad command line or configuration, body's code otherwise.

@@ -17,6 +17,7 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/identity.hpp"
+#include "dds/profiles.hpp"
 #include "dds/fields.hpp"
 #include "dds/topics.hpp"
 
@@ -723,7 +724,8 @@ PlayResult play(const BagReader& bag, const PlayOptions& o, const StopToken& sto
                                 .name = "uvms-bag play",
                                 .user_data = dds::to_user_data({"", "replay"}),
                                 .security_dir = o.security_dir,
-                                .security_identity = "replay"});
+                                .security_identity = "replay",
+                                .network = dds::default_network()});
   std::map<std::int64_t, std::unique_ptr<TopicPlayer>> players;
   for (const auto& name : names) {
     const TopicInfo& t = bag.topic(name);

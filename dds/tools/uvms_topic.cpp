@@ -63,7 +63,8 @@ ud::Participant::Options participant_options(const Options& o, bool track) {
           .track_discovery = track,
           .user_data = ud::to_user_data({"", "topic"}),
           .security_dir = o.security_dir,
-          .security_identity = "topic"};
+          .security_identity = "topic",
+          .network = ud::default_network()};
 }
 
 // Calls f(spec) with the catalogue entry named `name`; false if there is none.

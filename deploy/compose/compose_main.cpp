@@ -31,6 +31,7 @@
 #include "model/model.hpp"
 #include "model/params_io.hpp"
 #include "model/uncertainty.hpp"
+#include "node/node.hpp"
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
@@ -51,7 +52,8 @@ struct UpOptions {
   std::optional<int> domain;
   double timeout_s = 0;
   bool quiet = false;
-  std::string run_id;  // empty: the run folder's name @ the epoch
+  std::string run_id;  // empty: the run folder's name @ the epoch (hosts: see cmd_up)
+  std::string host;    // up --host: this host's processes only, one run across hosts
 };
 
 const char* state_name(uvms::NodeState s) {
@@ -93,6 +95,38 @@ uc::Scenario expand_optimizers(uc::Scenario s) {
   return s;
 }
 
+// dds.discovery: server: the Fast DDS discovery server as the first process, "discovery"
+// (`fastdds discovery`), on the recorder's host; unless the scenario lists a fastdds entry.
+uc::Scenario add_discovery_server(uc::Scenario s) {
+  if (s.dds.discovery != uc::DiscoveryMode::kServer) return s;
+  for (const auto& p : s.processes) {
+    if (fs::path(p.command).filename() == "fastdds") return s;
+  }
+  // On --host, scenario_for_host has filled in dds.discovery_server.
+  const uc::NetworkPlan plan = uc::network_plan(s);
+  uc::ProcessConfig d;
+  d.name = "discovery";
+  d.command = "fastdds";
+  d.args = {"discovery", "-i", "0", "-l", plan.server_address, "-p",
+            std::to_string(plan.server_port)};
+  d.wait_ready = false;  // not a uvms node: no health; its clients retry until it answers
+  d.sched = uc::SchedPolicy::kOther;
+  d.host = uc::discovery_host(s);
+  s.processes.insert(s.processes.begin(), d);
+  return s;
+}
+
+// The graph uvms-compose runs: optimiser instances, the discovery server, and on `--host`
+// that host's network (config::scenario_for_host).
+uc::Scenario expand_graph(uc::Scenario s, const std::string& host = "") {
+  s = expand_optimizers(std::move(s));
+  if (!host.empty()) s = uc::scenario_for_host(std::move(s), host);
+  return add_discovery_server(std::move(s));
+}
+
+// Whether uvms-compose gives the process the node arguments (--scenario, --metrics, --name).
+bool is_uvms_node(const uc::ProcessConfig& p) { return fs::path(p.command).filename() != "fastdds"; }
+
 // Checks that need the file system: executables and the profiles file. Empty if fine.
 // DDS Security: what each program may publish and subscribe (its signed permissions), by the
 // command's name. Any other program writes its health and reads everything.
@@ -111,7 +145,7 @@ Grant grant_of(const std::string& command) {
   if (name == "uvms-optimizer") {
     return {"uvms/gains,uvms/health", "uvms/state,uvms/reference,uvms/estimate,uvms/gains,uvms/health"};
   }
-  if (name == "compose") return {"", "uvms/health"};
+  if (name == "compose") return {"uvms/report", "uvms/health,uvms/report"};
   if (name == "topic") return {"", all};      // uvms-topic: read-only
   if (name == "replay") return {all, ""};     // uvms-bag play: writes what was recorded
   return {"uvms/health", all};                // uvms-recorder, and programs of the user's
@@ -141,7 +175,8 @@ fs::path security_script() {
   return fs::path(UVMS_SOURCE_DIR) / "deploy/security/make_security.sh";
 }
 
-std::vector<std::string> check_environment(const uc::Scenario& s) {
+// host: only that host's processes need their executables here ("" = every process).
+std::vector<std::string> check_environment(const uc::Scenario& s, const std::string& host = "") {
   std::vector<std::string> errors;
   try {
     uc::resolve_data_path(s, s.dds.profiles_file);
@@ -191,6 +226,7 @@ std::vector<std::string> check_environment(const uc::Scenario& s) {
   }
   for (std::size_t i = 0; i < s.processes.size(); ++i) {
     const auto& p = s.processes[i];
+    if (!host.empty() && p.host != host) continue;
     if (!uvms::compose::find_executable(p.command)) {
       errors.push_back("processes[" + std::to_string(i) + "].command: '" + p.command +
                        "' not found (looked beside uvms-compose and on PATH)");
@@ -207,7 +243,7 @@ std::vector<std::string> check_environment(const uc::Scenario& s) {
 }
 
 int cmd_validate(const std::string& file, const std::vector<std::string>& sets) {
-  const uc::Scenario s = expand_optimizers(uc::load_scenario(file, sets));
+  const uc::Scenario s = expand_graph(uc::load_scenario(file, sets));
   auto errors = check_environment(s);
   // The model parameter file, read as strictly as the nodes read it (and the model built
   // from it, which checks positive definiteness).
@@ -233,6 +269,19 @@ struct NodeHealth {
   std::int32_t pid = 0;
   std::int64_t t_ns = 0;
   std::string text;
+  std::chrono::steady_clock::time_point seen{};  // when its last health sample arrived
+};
+
+// A process of another host, as its uvms-compose reported it (uvms/report).
+struct RemoteProcess {
+  uc::ProcessConfig config;
+  bool reported = false;
+  bool finished = false;
+  int exit_code = -1;
+  std::uint32_t restarts = 0;
+  std::string metrics;
+  std::string host_outcome;  // its host's part of the run, once ended
+  bool lost_said = false;
 };
 
 class Run {
@@ -261,30 +310,70 @@ class Run {
          .security_dir = s_.dds.security == uc::Security::kOn
                              ? fs::absolute(s_.dds.security_dir)
                              : fs::path(),
-         .security_identity = "compose"});
+         .security_identity = "compose",
+         .network = uvms::node::network_options(s_)});
     // Only this run's nodes (their USER_DATA identity, node/intake.hpp) speak for the run: a
     // foreign participant's health could otherwise end it or hold it open.
     const std::string run = run_id();
+    const auto of_run = [&participant, run](const ud::SampleMeta& meta) {
+      const auto data = participant.peer_user_data(meta.writer);
+      const auto id = data ? ud::parse_user_data(*data) : std::nullopt;
+      return id && id->run == run;
+    };
     ud::Reader<uvms::Health> health(
         participant, ud::topics::kHealth, ud::topics::kHealth.reader_all_profile, {},
-        [&participant, run](const uvms::Health&, const ud::SampleMeta& meta) {
-          const auto data = participant.peer_user_data(meta.writer);
-          const auto id = data ? ud::parse_user_data(*data) : std::nullopt;
-          return id && id->run == run;
-        });
+        [of_run](const uvms::Health&, const ud::SampleMeta& meta) { return of_run(meta); });
     health_ = &health;
-    ud::ShutdownSignals signals([&](int) { participant.shutdown(); });
+    // A run across hosts: every host's uvms-compose reports its processes on uvms/report.
+    std::optional<ud::Writer<uvms::Report>> reports_out;
+    std::optional<ud::Reader<uvms::Report>> reports_in;
+    if (multi()) {
+      reports_out.emplace(participant, ud::topics::kReport);
+      reports_in.emplace(participant, ud::topics::kReport, ud::topics::kReport.reader_all_profile,
+                         ud::EndpointOptions{},
+                         // By the run id in the sample: a host's uvms-compose may have left
+                         // (and its USER_DATA with it) by the time its last reports are taken.
+                         [run](const uvms::Report& r, const ud::SampleMeta&) {
+                           return r.run().to_string() == run;
+                         });
+      reports_out_ = &*reports_out;
+      reports_in_ = &*reports_in;
+    }
+    // Across hosts the participant stays up after Ctrl-C: this host's reports must still reach
+    // the others (the loops below poll the signal every 100 ms anyway).
+    ud::ShutdownSignals signals([&](int) {
+      if (!multi()) participant.shutdown();
+    });
     signals_ = &signals;
-    say("run folder " + out_.string() + ", DDS domain " + std::to_string(s_.dds.domain));
+    say("run folder " + out_.string() + ", DDS domain " + std::to_string(s_.dds.domain) +
+        (multi() ? ", host " + o_.host + " of a run across hosts (id " + run + ")" : ""));
     resolve_scheduling();
 
     std::string outcome = start_all();
     if (outcome.empty()) outcome = watch();
     clear_progress();
-    // Recorders last: they hear every sample the other nodes write until they exit.
+    // Recorders last: they hear every sample the other nodes write until they exit; the
+    // discovery server after them.
     uvms::compose::stop_all(children_, [&](const std::string& m) { say(m); },
-                            [](const Child& c) { return !uc::is_recorder(c.config); });
+                            [](const Child& c) {
+                              return !uc::is_recorder(c.config) && is_uvms_node(c.config);
+                            });
+    if (multi()) {
+      publish_reports();
+      // The recorder's host: the other hosts' processes write until they exit, and their
+      // reports carry the metrics that summary.json merges.
+      if (main_host()) wait_for_remote(outcome);
+    }
+    uvms::compose::stop_all(children_, [&](const std::string& m) { say(m); },
+                            [](const Child& c) { return is_uvms_node(c.config); });
     uvms::compose::stop_all(children_, [&](const std::string& m) { say(m); });
+    if (multi()) {
+      publish_reports(outcome);
+      if (!main_host() && !reports_out_->wait_for_acknowledgments(10s)) {
+        say("warning: the recorder's host did not acknowledge this host's reports within 10 s");
+      }
+      if (main_host()) adopt_remote();
+    }
     poll_health();
     render_plots();
     const int rc = outcome == "completed"  ? kExitOk
@@ -298,6 +387,139 @@ class Run {
   }
 
  private:
+  // up --host: one host of a run across hosts (DESIGN.md section 10.6).
+  bool multi() const { return !o_.host.empty(); }
+  // The recorder's host holds run.db and the merged summary.json.
+  bool main_host() const { return multi() && o_.host == uc::discovery_host(s_); }
+
+  // This host's processes on uvms/report: their state and metrics, for the other hosts.
+  // outcome: this host's part of the run once it has ended ("" while it runs).
+  void publish_reports(const std::string& outcome = "") {
+    uvms::Report r;
+    r.run(run_id());
+    r.host(o_.host);
+    r.outcome(outcome);
+    for (const auto& c : children_) {
+      r.node(c.config.name);
+      r.finished(c.finished || (c.pid <= 0 && c.exit_code.has_value()));
+      r.exit_code(c.exit_code ? *c.exit_code : -1);
+      r.restarts(static_cast<std::uint32_t>(c.restarts));
+      std::string metrics;
+      const fs::path mf = out_ / "metrics" / (c.config.name + ".json");
+      if (fs::exists(mf)) {
+        try {
+          metrics = uc::read_json_file(mf).dump();
+        } catch (const std::exception& e) {
+          say("warning: " + mf.string() + " unreadable (" + e.what() + "); reported without");
+        }
+      }
+      if (metrics.size() > 16000) {
+        say("warning: " + c.config.name + "'s metrics (" + std::to_string(metrics.size()) +
+            " bytes) exceed uvms/report's 16000: reported without");
+        metrics.clear();
+      }
+      r.metrics(metrics);
+      reports_out_->write(r);
+    }
+  }
+
+  void take_reports() {
+    reports_in_->take_all([&](const uvms::Report& r) {
+      const auto it = remote_.find(r.node().to_string());
+      if (it == remote_.end()) return;  // this host's own, or a process of no host
+      auto& p = it->second;
+      p.reported = true;
+      p.finished = r.finished();
+      p.exit_code = r.exit_code();
+      p.restarts = r.restarts();
+      p.host_outcome = r.outcome().to_string();
+      if (r.metrics().size() > 0) p.metrics = r.metrics().to_string();
+    });
+  }
+
+  // The other hosts' processes, during the run: an outcome when one of them ends it.
+  std::string remote_outcome() {
+    take_reports();
+    const auto now = std::chrono::steady_clock::now();
+    const auto lost_after = std::chrono::duration<double>(s_.dds.liveness_timeout_s + 1.0);
+    for (auto& [name, p] : remote_) {
+      if (p.finished) {
+        if (p.exit_code == 0 && p.config.ends_run) {
+          say(name + " finished on host " + p.config.host);
+          return "completed";
+        }
+        // Its host stopped its part (Ctrl-C, a failure, a timeout): the run ends here too.
+        if (!p.host_outcome.empty() && p.host_outcome != "completed" && !p.lost_said) {
+          p.lost_said = true;
+          say("host " + p.config.host + " ended its part of the run (" + p.host_outcome + ")");
+          return "peer_stopped";
+        }
+        if (p.exit_code != 0 && p.config.required && !p.lost_said) {
+          p.lost_said = true;
+          say(name + " on host " + p.config.host + " ended with code " +
+              std::to_string(p.exit_code));
+          return "failed";
+        }
+        continue;
+      }
+      // Gone without a report: its host stopped (Ctrl-C) or was cut off. Seen through DDS:
+      // its health heartbeats stopped for longer than the liveness timeout.
+      const auto it = nodes_.find(name);
+      if (it != nodes_.end() && now - it->second.seen > lost_after && !p.lost_said &&
+          p.config.required) {
+        p.lost_said = true;
+        say(name + " on host " + p.config.host + " is gone: no health for " +
+            fmt(std::chrono::duration<double>(now - it->second.seen).count(), 1) +
+            " s and no report from its host");
+        return "peer_lost";
+      }
+    }
+    return "";
+  }
+
+  // Waits for every other host's processes to have ended (their final reports).
+  void wait_for_remote(const std::string& outcome) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + (outcome == "completed" ? 60s : 15s);
+    auto pending = [&] {
+      std::size_t n = 0;
+      for (const auto& [name, p] : remote_) n += p.finished || p.lost_said ? 0 : 1;
+      return n;
+    };
+    if (pending() > 0) say("waiting for the other hosts' processes to end");
+    while (pending() > 0 && std::chrono::steady_clock::now() < deadline &&
+           !signals_->requested()) {
+      reports_in_->wait(100ms);
+      take_reports();
+    }
+    take_reports();
+    for (const auto& [name, p] : remote_) {
+      if (!p.finished) say("warning: no final report of " + name + " from host " + p.config.host);
+    }
+  }
+
+  // The other hosts' processes into this run folder: their metrics files and entries of
+  // summary.json's processes (pid -1: not ours to stop).
+  void adopt_remote() {
+    take_reports();
+    for (const auto& [name, p] : remote_) {
+      Child c;
+      c.config = p.config;
+      c.finished = p.finished;
+      if (p.reported && p.exit_code >= 0) c.exit_code = p.exit_code;
+      c.restarts = static_cast<int>(p.restarts);
+      const fs::path mf = out_ / "metrics" / (name + ".json");
+      if (!p.metrics.empty()) {
+        try {
+          uc::write_json_atomically(mf, nlohmann::json::parse(p.metrics));
+        } catch (const std::exception& e) {
+          say("warning: " + name + "'s reported metrics are not JSON (" + e.what() + ")");
+        }
+      }
+      children_.push_back(std::move(c));
+    }
+  }
+
   static std::string fmt(double v, int digits) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.*f", digits, v);
@@ -355,17 +577,31 @@ class Run {
     std::ofstream(resolved_) << "# resolved by uvms-compose from " << s_.source_file.string()
                              << "\n" << uc::to_yaml(s_);
     for (const auto& p : s_.processes) {
+      if (multi() && p.host != o_.host) {
+        remote_[p.name].config = p;
+        fs::remove(out_ / "metrics" / (p.name + ".json"));
+        continue;
+      }
       Child c;
       c.config = p;
       c.executable = *uvms::compose::find_executable(p.command);  // checked by validate
       c.argv = {c.executable.string()};
       c.argv.insert(c.argv.end(), p.args.begin(), p.args.end());
-      for (const auto& a : {std::string("--scenario"), resolved_.string(), std::string("--metrics"),
-                            (out_ / "metrics" / (p.name + ".json")).string(), std::string("--name"),
-                            p.name}) {
-        c.argv.push_back(a);
+      if (fs::path(p.command).filename() == "fastdds" && p.name == "discovery") {
+        // The server on its clients' interfaces (dds/network.hpp, fastdds_server_xml).
+        const fs::path xml = out_ / "discovery_server.xml";
+        std::ofstream(xml) << ud::fastdds_server_xml(uvms::node::network_options(s_));
+        c.argv.push_back("-x");
+        c.argv.push_back(xml.string());
       }
-      if (p.vendor != uc::ProcessVendor::kDefault) {
+      if (is_uvms_node(p)) {
+        for (const auto& a :
+             {std::string("--scenario"), resolved_.string(), std::string("--metrics"),
+              (out_ / "metrics" / (p.name + ".json")).string(), std::string("--name"), p.name}) {
+          c.argv.push_back(a);
+        }
+      }
+      if (is_uvms_node(p) && p.vendor != uc::ProcessVendor::kDefault) {
         c.argv.push_back("--set");
         c.argv.push_back("dds.vendor=" + std::string(uc::enum_name(p.vendor)));
       }
@@ -376,8 +612,11 @@ class Run {
   }
 
   std::vector<std::string> child_env() const {
+    // Across hosts, the grid's origin is 0: the namespaces of one machine share
+    // CLOCK_MONOTONIC, so their loops keep one grid (separate machines have no common one).
     return {"UVMS_DOMAIN=" + std::to_string(s_.dds.domain), "UVMS_RUN_DIR=" + out_.string(),
-            "UVMS_EPOCH_NS=" + std::to_string(epoch_ns_), "UVMS_RUN_ID=" + run_id()};
+            "UVMS_EPOCH_NS=" + std::to_string(multi() ? 0 : epoch_ns_),
+            "UVMS_RUN_ID=" + run_id()};
   }
 
   // The run's id in every node's DDS identity (node/intake.hpp): the run folder's name and
@@ -416,6 +655,7 @@ class Run {
       n.pid = h.pid();
       n.t_ns = h.t_ns();
       n.text = h.text().to_string();
+      n.seen = std::chrono::steady_clock::now();
     });
   }
 
@@ -445,6 +685,9 @@ class Run {
     return "failed";
   }
 
+  // Outcomes of up: completed, failed, sigint, sigterm, timeout; across hosts also
+  // peer_stopped (another host ended its part early: Ctrl-C, a failure) and peer_lost (another
+  // host's processes vanished without a report: their health stopped for the liveness timeout).
   std::string signal_outcome() const {
     return signals_->signal() == SIGTERM ? "sigterm" : "sigint";
   }
@@ -514,11 +757,16 @@ class Run {
       bool any_alive = false;
       for (auto& c : children_) {
         if (c.pid > 0 && uvms::compose::reap(c)) {
-          if (auto r = on_exit(c); !r.empty()) return r;
+          auto r = on_exit(c);
+          if (multi()) publish_reports();  // the other hosts learn of it at once
+          if (!r.empty()) return r;
         }
         any_alive = any_alive || c.pid > 0;
       }
       if (!any_alive) return "completed";
+      if (multi()) {
+        if (auto r = remote_outcome(); !r.empty()) return r;
+      }
       if (o_.timeout_s > 0 && wall_s() > o_.timeout_s) {
         say("wall-clock timeout of " + fmt(o_.timeout_s, 1) + " s reached");
         return "timeout";
@@ -558,6 +806,22 @@ class Run {
     j["domain"] = s_.dds.domain;
     j["outcome"] = outcome;
     j["wall_s"] = children_.empty() ? 0.0 : wall_s();
+    if (multi()) {
+      j["host"] = o_.host;
+      j["run_id"] = run_id();
+      if (main_host()) {
+        for (const auto& h : s_.hosts) {
+          auto& e = j["hosts"][h.name];
+          e["address"] = h.address;
+          e["processes"] = nlohmann::json::array();
+          for (const auto& p : s_.processes) {
+            if (p.host == h.name) e["processes"].push_back(p.name);
+          }
+        }
+      } else {
+        j["merged_into"] = uc::discovery_host(s_);  // that host's summary.json has the run
+      }
+    }
     j["processes"] = nlohmann::json::object();
     j["nodes"] = nlohmann::json::object();
     bool deterministic = s_.clock == uc::Clock::kLockstep;
@@ -644,6 +908,9 @@ class Run {
   std::vector<Child> children_;
   std::map<std::string, NodeHealth> nodes_;
   ud::Reader<uvms::Health>* health_ = nullptr;
+  ud::Writer<uvms::Report>* reports_out_ = nullptr;
+  ud::Reader<uvms::Report>* reports_in_ = nullptr;
+  std::map<std::string, RemoteProcess> remote_;
   ud::ShutdownSignals* signals_ = nullptr;
   std::int64_t epoch_ns_ = 0;
   std::chrono::steady_clock::time_point t0_{};
@@ -655,7 +922,7 @@ class Run {
 // Problems of SCENARIO with SETS, as one-line messages (empty if it can run).
 std::vector<std::string> scenario_problems(const std::string& scenario, const std::vector<std::string>& sets) {
   try {
-    return check_environment(expand_optimizers(uc::load_scenario(scenario, sets)));
+    return check_environment(expand_graph(uc::load_scenario(scenario, sets)));
   } catch (const uc::ConfigError& e) {
     return {e.what()};
   }
@@ -674,7 +941,7 @@ struct SecurityInitOptions {
 int cmd_security_init(const SecurityInitOptions& o) {
   std::vector<std::pair<std::string, Grant>> ids;
   if (!o.scenario.empty()) {
-    const uc::Scenario s = expand_optimizers(uc::load_scenario(o.scenario, o.sets));
+    const uc::Scenario s = expand_graph(uc::load_scenario(o.scenario, o.sets));
     for (const auto& p : s.processes) ids.emplace_back(p.name, grant_of(p.command));
   } else {
     // The nodes of the shipped scenarios, with up to 8 optimiser instances.
@@ -705,9 +972,28 @@ int cmd_security_init(const SecurityInitOptions& o) {
   return kExitOk;
 }
 
-int cmd_up(const UpOptions& o) {
-  uc::Scenario s = expand_optimizers(uc::load_scenario(o.scenario, o.sets));
-  const auto errors = check_environment(s);
+// The id of a run across hosts, the same on every host without --run-id: the scenario's
+// name, domain and a hash of its file and --set overrides (FNV-1a).
+std::string shared_run_id(const UpOptions& o, const uc::Scenario& s) {
+  std::ifstream in(o.scenario, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& set : o.sets) text += "\n--set " + set;
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return (s.name.empty() ? s.source_file.stem().string() : s.name) + "-d" +
+         std::to_string(s.dds.domain) + "-" + buf;
+}
+
+int cmd_up(const UpOptions& given) {
+  UpOptions o = given;
+  uc::Scenario s = expand_graph(uc::load_scenario(o.scenario, o.sets), o.host);
+  if (!o.host.empty() && o.run_id.empty()) {
+    s.dds.domain = uc::resolve_domain(o.domain, s);
+    o.run_id = shared_run_id(o, s);
+  }
+  const auto errors = check_environment(s, o.host);
   for (const auto& e : errors) std::fprintf(stderr, "uvms-compose: %s: %s\n", o.scenario.c_str(), e.c_str());
   if (!errors.empty()) return kExitBadInput;
   Run run(o, std::move(s));
@@ -733,6 +1019,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   up_cmd->add_option("--timeout", up.timeout_s, "stop the run after S wall-clock seconds (0: none)");
   up_cmd->add_flag("--quiet", up.quiet, "no progress line");
+  up_cmd->add_option("--host", up.host,
+                     "run across hosts: start only the processes of this host (a name of the "
+                     "scenario's hosts:) and join the other hosts' uvms-compose in one run");
   std::string vfile;
   std::vector<std::string> vsets;
   auto* val_cmd = app.add_subcommand("validate", "check SCENARIO without running it");

@@ -47,6 +47,9 @@ void child_io_and_signals(int log_fd) {
   }
   const int null_fd = ::open("/dev/null", O_RDONLY);
   if (null_fd >= 0) ::dup2(null_fd, 0);
+  // Nothing else of uvms-compose's: its DDS sockets held open by a child would outlive it
+  // (and a child's copy of a socket may take the datagrams meant for uvms-compose).
+  ::close_range(3, ~0U, 0);
   sigset_t none;
   sigemptyset(&none);
   ::sigprocmask(SIG_SETMASK, &none, nullptr);
@@ -153,7 +156,7 @@ void spawn(Child& c, const std::vector<std::string>& extra_env) {
     child_io_and_signals(log_fd);
     ::execve(argv[0], argv.data(), env.data());
     const char msg[] = "uvms-compose: exec failed\n";
-    (void)!::write(log_fd, msg, sizeof msg - 1);
+    (void)!::write(2, msg, sizeof msg - 1);  // the log (child_io_and_signals)
     ::_exit(127);
   }
   ::setpgid(pid, pid);  // also from the parent: no race with an early signal

@@ -6,24 +6,15 @@
   sources in order, so a user's setting there wins over this file's. Endpoint QoS is not here:
   both vendors read it from the profiles of fastdds_profiles.xml (dds/backend.hpp).
 
-  Loopback-only, as the Fast DDS profile: unicast on 127.0.0.1, no multicast, discovery by
-  unicast peers on 127.0.0.1 covering participant indices 0..31 (the ports Fast DDS probes
-  too, so the vendors find each other). This Debian build has no shared memory (iceoryx).
+  The network is not here: the interfaces (dds.interfaces, loopback by default), the unicast
+  peers and the participant indices they cover (as many as the graph has participants, the
+  ports Fast DDS probes too, so the vendors find each other) are generated from the scenario
+  and applied after this file (dds/network.cpp, DESIGN.md section 10.6). No multicast. This
+  Debian build has no shared memory (iceoryx).
 -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain id="any">
-    <General>
-      <Interfaces>
-        <NetworkInterface address="127.0.0.1"/>
-      </Interfaces>
-      <AllowMulticast>false</AllowMulticast>
-    </General>
     <Discovery>
-      <ParticipantIndex>auto</ParticipantIndex>
-      <MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>
-      <Peers>
-        <Peer address="127.0.0.1"/>
-      </Peers>
       <!-- As leaseAnnouncement in the Fast DDS profile: a node started last is known within
            100 ms. -->
       <SPDPInterval>100ms</SPDPInterval>

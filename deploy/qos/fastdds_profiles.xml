@@ -1,33 +1,17 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  QoS and transport profiles of every UVMS node (DESIGN.md section 2). Loaded by the dds/ layer
-  from the scenario's dds.profiles_file; nothing in the code sets QoS.
+  QoS profiles of every UVMS node (DESIGN.md section 2). Loaded by the dds/ layer from the
+  scenario's dds.profiles_file; nothing in the code sets QoS.
 
-  Participants are loopback-only: UDPv4 restricted to 127.0.0.1, discovery by unicast peers on
-  127.0.0.1 covering participant indices 0..31 (no reliance on multicast). Shared memory is off:
-  it leaves files in /dev/shm after a crash, and other DDS implementations on the host speak
-  only UDP anyway.
+  The network is not here: each participant's transport (UDPv4 on dds.interfaces, loopback by
+  default), its discovery peers (dds.peers, probing as many participant indices as the graph
+  has participants) or its discovery server (dds.discovery: server) are generated from the
+  scenario (dds/network.cpp, DESIGN.md section 10.6). Shared memory is off: it leaves files in
+  /dev/shm after a crash, and other DDS implementations on the host speak only UDP anyway.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>uvms_udp_loopback</transport_id>
-      <type>UDPv4</type>
-      <interfaceWhiteList>
-        <address>127.0.0.1</address>
-      </interfaceWhiteList>
-      <maxInitialPeersRange>32</maxInitialPeersRange>
-      <sendBufferSize>1048576</sendBufferSize>
-      <receiveBufferSize>4194304</receiveBufferSize>
-    </transport_descriptor>
-  </transport_descriptors>
-
   <participant profile_name="uvms_participant">
     <rtps>
-      <useBuiltinTransports>false</useBuiltinTransports>
-      <userTransports>
-        <transport_id>uvms_udp_loopback</transport_id>
-      </userTransports>
       <builtin>
         <discovery_config>
           <leaseDuration><sec>10</sec></leaseDuration>
@@ -36,13 +20,6 @@
                uvms-compose, the recorder and the tests (1 s lost whole short runs). -->
           <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
         </discovery_config>
-        <initialPeersList>
-          <locator>
-            <udpv4>
-              <address>127.0.0.1</address>
-            </udpv4>
-          </locator>
-        </initialPeersList>
       </builtin>
     </rtps>
   </participant>

@@ -401,5 +401,77 @@ TEST(Loader, StateReadersAreCountedFromTheProcessList) {
             std::string::npos);
 }
 
+
+// DESIGN.md section 10.6: bad network configuration is one line with file:line.
+TEST(Loader, NetworkConfigurationIsCheckedWithItsLine) {
+  const std::string two_hosts =
+      "hosts:\n"
+      "  - {name: sim, address: 10.231.0.1}\n"
+      "  - {name: ctl, address: 10.231.0.2}\n";
+  const std::string procs =
+      "processes:\n"
+      "  - {name: plant, command: uvms-plant, host: sim}\n"
+      "  - {name: controller, command: uvms-controller, host: ctl}\n";
+  const Scenario ok = parse_scenario(two_hosts + procs, "t.yaml");
+  EXPECT_EQ(ok.hosts.size(), 2u);
+  // A host named by no process.
+  const std::string unused = parse_error(two_hosts + "  - {name: spare, address: 10.231.0.3}\n" + procs);
+  EXPECT_NE(unused.find("test.yaml:4"), std::string::npos) << unused;
+  EXPECT_NE(unused.find("'spare' runs no process"), std::string::npos) << unused;
+  // A process on no host, and one on an unknown host.
+  const std::string none = parse_error(two_hosts + procs + "  - {name: observer, command: uvms-observer}\n");
+  EXPECT_NE(none.find("processes[2].host"), std::string::npos) << none;
+  EXPECT_NE(none.find("runs on no host"), std::string::npos) << none;
+  const std::string unknown = parse_error(two_hosts + procs + "  - {name: x, command: uvms-observer, host: sea}\n");
+  EXPECT_NE(unknown.find("unknown host 'sea' (hosts: ctl, sim)"), std::string::npos) << unknown;
+  // host: without hosts:, an unknown interface, a bad address, server discovery on Cyclone.
+  EXPECT_NE(parse_error("processes:\n  - {name: a, command: uvms-plant, host: sim}\n").find("has no hosts:"),
+            std::string::npos);
+  const std::string iface = parse_error("dds:\n  interfaces: [no-such-if0]\n");
+  EXPECT_NE(iface.find("test.yaml:2"), std::string::npos) << iface;
+  EXPECT_NE(iface.find("unknown interface 'no-such-if0' (this host has: "), std::string::npos) << iface;
+  EXPECT_NE(parse_error("hosts:\n  - {name: a, address: 10.0.0.300}\n").find("not an IPv4 address"),
+            std::string::npos);
+  EXPECT_NE(parse_error("dds:\n  peers: [example.org]\n").find("'example.org' is not an IPv4"),
+            std::string::npos);
+  EXPECT_NE(parse_error("dds:\n  discovery: server\nprocesses:\n  - {name: a, command: uvms-plant}\n")
+                .find("Cyclone cannot be a client"),
+            std::string::npos);
+  EXPECT_NE(parse_error("dds:\n  discovery_server: 10.0.0.1:99999\n").find("ADDRESS[:PORT]"),
+            std::string::npos);
+}
+
+// The network a participant gets: loopback by default, interface names resolved, peers
+// default to the interfaces, and on --host the host's address with every host as a peer.
+TEST(Loader, NetworkPlanResolvesNamesAndHosts) {
+  const NetworkPlan d = network_plan(parse_scenario("seed: 1\n", "t.yaml"));
+  EXPECT_EQ(d.interfaces, std::vector<std::string>{"127.0.0.1"});
+  EXPECT_EQ(d.peers, d.interfaces);
+  EXPECT_FALSE(d.server);
+  EXPECT_EQ(d.participants, 32);  // the probe range of today's loopback graphs
+  const NetworkPlan lo = network_plan(parse_scenario("dds:\n  interfaces: [lo]\n", "t.yaml"));
+  EXPECT_EQ(lo.interfaces, std::vector<std::string>{"127.0.0.1"});
+  const Scenario s = parse_scenario(
+      "dds:\n  vendor: fastdds\n  discovery: server\n  peers: [192.0.2.9]\n"
+      "hosts:\n  - {name: sim, address: 10.231.0.1}\n  - {name: ctl, address: 10.231.0.2}\n"
+      "processes:\n  - {name: recorder, command: uvms-recorder, host: ctl}\n"
+      "  - {name: plant, command: uvms-plant, host: sim}\n",
+      "t.yaml");
+  const Scenario on_sim = scenario_for_host(s, "sim");
+  EXPECT_EQ(on_sim.dds.interfaces, std::vector<std::string>{"10.231.0.1"});
+  EXPECT_EQ(on_sim.dds.peers, (std::vector<std::string>{"192.0.2.9", "10.231.0.1", "10.231.0.2"}));
+  EXPECT_EQ(on_sim.dds.discovery_server, "10.231.0.2:11811");  // the recorder's host
+  EXPECT_EQ(on_sim.processes.size(), 2u);                      // the whole graph stays
+  const NetworkPlan p = network_plan(on_sim);
+  EXPECT_TRUE(p.server);
+  EXPECT_EQ(p.server_address, "10.231.0.2");
+  EXPECT_EQ(p.server_port, 11811);
+  EXPECT_THROW(scenario_for_host(s, "sea"), ConfigError);
+  // A fleet-sized graph probes more participant indices than 32.
+  std::string many = "processes:\n";
+  for (int i = 0; i < 40; ++i) many += "  - {name: p" + std::to_string(i) + ", command: uvms-plant}\n";
+  EXPECT_EQ(network_plan(parse_scenario(many, "t.yaml")).participants, 40 + 1 + 8);
+}
+
 }  // namespace
 }  // namespace uvms::config

@@ -41,6 +41,7 @@ int run_echo(ud::Participant& p, double idle_s) {
   names.reserve(16);  // TopicSpec keeps string_views into names
   std::vector<EchoChannel> channels;
   ud::for_each_topic([&](const auto& spec) { channels.push_back(make_echo(p, spec, names)); });
+  channels.push_back(make_echo(p, ud::topics::kReport, names));  // host to host, not recorded
   auto last = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - last < std::chrono::duration<double>(idle_s)) {
     bool any = false;

@@ -96,6 +96,8 @@ TEST_P(CrossVendor, EveryIdlTypeRoundTripsFieldByFieldThroughAnotherProcess) {
     expect_round_trip(p, spec, seed++);
     ++types;
   });
+  expect_round_trip(p, ud::topics::kReport, seed++);  // uvms-compose's, outside the catalogue
+  ++types;
   EXPECT_EQ(types, std::tuple_size_v<uvms::msg::AllTypes>);
 }
 
@@ -315,4 +317,40 @@ TEST(DdsFields, ColumnsFlattenArraysInIdlOrder) {
   EXPECT_EQ(names[0], "vehicle");
   EXPECT_EQ(names[4], "tau_c[0]");
   EXPECT_EQ(names[15], "tau_c[11]");
+}
+
+// The network part of each vendor's configuration is generated (dds/network.hpp): addresses
+// go into the XML verbatim, so anything but dotted IPv4 is refused in one line; Cyclone
+// refuses the Fast DDS discovery server.
+TEST(DdsNetwork, GeneratedConfigurationHoldsOnlyIpv4AndRefusesServerOnCyclone) {
+  ud::Network n;
+  n.interfaces = {"10.231.0.1"};
+  n.peers = {"10.231.0.1", "10.231.0.2"};
+  n.participants = 40;
+  const std::string fast = ud::fastdds_network_xml(n, "p");
+  EXPECT_NE(fast.find("<address>10.231.0.1</address>"), std::string::npos);
+  EXPECT_NE(fast.find("<maxInitialPeersRange>40</maxInitialPeersRange>"), std::string::npos);
+  EXPECT_NE(fast.find("<udpv4><address>10.231.0.2</address></udpv4>"), std::string::npos);
+  const std::string cyc = ud::cyclone_network_xml(n);
+  EXPECT_NE(cyc.find("<NetworkInterface address=\"10.231.0.1\"/>"), std::string::npos);
+  EXPECT_NE(cyc.find("<MaxAutoParticipantIndex>39</MaxAutoParticipantIndex>"), std::string::npos);
+  EXPECT_NE(cyc.find("<Peer address=\"10.231.0.2\"/>"), std::string::npos);
+  n.discovery = ud::Discovery::kServer;
+  n.server_address = "10.231.0.1";
+  EXPECT_NE(ud::fastdds_network_xml(n, "p").find("<discoveryProtocol>CLIENT</discoveryProtocol>"),
+            std::string::npos);
+  EXPECT_NE(ud::fastdds_server_xml(n).find("<prefix>44.53.00.5f.45.50.52.4f.53.49.4d.41</prefix>"),
+            std::string::npos);
+  EXPECT_THROW(ud::cyclone_network_xml(n), ud::DdsError);
+  ud::Network bad;
+  bad.interfaces = {"127.0.0.1\"/><Peer address=\"192.0.2.1"};
+  try {
+    (void)ud::cyclone_network_xml(bad);
+    FAIL() << "no error";
+  } catch (const ud::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not an IPv4 address"), std::string::npos) << e.what();
+  }
+  bad = {};
+  bad.peers = {};
+  EXPECT_THROW((void)ud::fastdds_network_xml(bad, "p"), ud::DdsError);
 }

@@ -73,3 +73,15 @@ if(TARGET uvms-bag)
   add_dependencies(study_test uvms-bag)
 endif()
 gtest_discover_tests(study_test PROPERTIES LABELS "integration" TIMEOUT 600)
+
+# A run across two hosts: network namespaces made by the test (root; skipped without).
+add_executable(multihost_test multihost_test.cpp)
+target_link_libraries(multihost_test PRIVATE uvms_config uvms_test_support
+                                             nlohmann_json::nlohmann_json GTest::gtest_main)
+uvms_target_defaults(multihost_test)
+add_dependencies(multihost_test uvms-compose uvms-plant uvms-observer uvms-controller
+                 uvms-optimizer uvms-recorder)
+gtest_discover_tests(multihost_test PROPERTIES LABELS "integration" TIMEOUT 600)
+gtest_discover_tests(multihost_test TEST_PREFIX "fastdds."
+                     PROPERTIES LABELS "integration" TIMEOUT 600
+                                ENVIRONMENT "UVMS_DDS_VENDOR=fastdds")

@@ -34,6 +34,7 @@
 #include "dds/endpoint.hpp"
 #include "dds/fields.hpp"
 #include "dds/identity.hpp"
+#include "dds/profiles.hpp"
 #include "dds/signals.hpp"
 
 namespace ud = uvms::dds;
@@ -189,7 +190,8 @@ int main(int argc, char** argv) {
         .vendor = vendor == "fastdds" ? ud::Vendor::kFastdds : ud::Vendor::kCyclonedds,
         .profiles_file = profiles,
         .cyclone_config_file = cyclone_config,
-        .name = "rogue"};
+        .name = "rogue",
+        .network = ud::default_network()};
     if (!security_dir.empty()) {
       o.security_dir = security_dir;
       o.security_identity = identity;

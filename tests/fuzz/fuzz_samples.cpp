@@ -17,7 +17,7 @@ void one(const std::uint8_t* data, std::size_t size) {
   static const uvms::node::SampleLimits limits = [] {
     uvms::node::SampleLimits l;
     l.last_seq = 20000;
-    l.tau_max = uvms::config::Scenario{}.plant.tau_max;
+    l.tau_max = uvms::config::PlantSection{}.tau_max;
     return l;
   }();
   T m{};
