@@ -3,7 +3,7 @@
 # bench/README.md, "Soak").
 #
 #   bench/soak.sh [--duration S] [--interval S] [--bin DIR] [--out DIR] [--set KEY=VALUE ...]
-#                 [--heaptrack S]
+#                 [--stall T:D,...] [--heaptrack S]
 #
 # 1. uvms-compose up grasp.yaml, clock realtime, S seconds (default 600), every process
 #    (recorder, plant, observer, controller, optimiser); samples each process's RssAnon
@@ -14,6 +14,10 @@
 #    (target <= 1 MB; the figures a node computes as it stops are not counted).
 # 3. The recording against every writer's own count (summary.json recording_check) and the
 #    samples the recorder lost (target 0).
+# With --stall T:D,...: the recorder is stopped (SIGSTOP) at T seconds for D seconds (D < 1 s,
+#    the writers' history), as a shared machine stalls a process now and then: its writers'
+#    peers keep up to a second of unacknowledged samples, so the first stall shows the DDS
+#    writer caches filling to their bound and a later one that they stay there.
 # 4. With --heaptrack S: one more run of S seconds with every node under heaptrack (Debian
 #    package heaptrack); prints each node's top allocation sites still live at exit.
 # Writes OUT/soak.json (samples, slopes, checks). Installs heaptrack if asked and missing.
@@ -28,9 +32,10 @@ interval=5
 bin=""
 out="$repo/build/bench-soak"
 heaptrack_s=0
+stalls=""
 sets=()
 
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; }
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --duration) duration="$2"; shift 2 ;;
@@ -39,6 +44,7 @@ while [[ $# -gt 0 ]]; do
     --out) out="$2"; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --heaptrack) heaptrack_s="$2"; shift 2 ;;
+    --stall) stalls="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "bench/soak.sh: unknown argument: $1" >&2; usage >&2; exit 3 ;;
   esac
@@ -64,6 +70,7 @@ if (( heaptrack_s > 0 )) && ! command -v heaptrack >/dev/null; then
 fi
 
 mkdir -p "$out"
+rm -f "$out/stalls.txt"
 run="$out/run"
 rm -rf "$run"
 samples="$out/rss.tsv"
@@ -75,8 +82,26 @@ echo "bench/soak.sh: realtime grasp for ${duration} s, RssAnon every ${interval}
 compose=$!
 trap 'kill -INT $compose 2>/dev/null || true; wait $compose 2>/dev/null || true' INT TERM
 t0=$(date +%s)
+declare -a stall_at=() stall_for=()
+if [[ -n "$stalls" ]]; then
+  IFS=, read -r -a specs <<<"$stalls"
+  for spec in "${specs[@]}"; do
+    [[ "$spec" =~ ^([0-9]+):([0-9.]+)$ ]] || { echo "bench/soak.sh: --stall takes T:D,..., got '$spec'" >&2; exit 3; }
+    stall_at+=("${BASH_REMATCH[1]}"); stall_for+=("${BASH_REMATCH[2]}")
+  done
+fi
+next_stall=0
 while kill -0 "$compose" 2>/dev/null; do
   now=$(( $(date +%s) - t0 ))
+  if (( next_stall < ${#stall_at[@]} )) && (( now >= stall_at[next_stall] )); then
+    rec=$(pgrep -P "$compose" -f -- "--name recorder" | head -1 || true)
+    if [[ -n "$rec" ]]; then
+      kill -STOP "$rec"; sleep "${stall_for[next_stall]}"; kill -CONT "$rec"
+      echo "bench/soak.sh: stalled the recorder at ${now} s for ${stall_for[next_stall]} s"
+      echo "$now" >>"$out/stalls.txt"
+    fi
+    next_stall=$((next_stall + 1))
+  fi
   for pid in $(pgrep -P "$compose" || true); do
     name=$(tr '\0' ' ' <"/proc/$pid/cmdline" 2>/dev/null | sed -n 's/.*--name \([^ ]*\).*/\1/p')
     kb=$(awk '/^RssAnon:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true)

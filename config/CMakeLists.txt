@@ -2,6 +2,7 @@
 # common node options and metrics JSON helpers.
 add_library(uvms_config STATIC
   defaults_printer.cpp
+  fleet.cpp
   loader.cpp
   metrics.cpp
   network.cpp

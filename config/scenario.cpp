@@ -46,7 +46,9 @@ ResolvedSched resolve_sched(const ProcessConfig& p) {
     if (exe == "uvms-plant" || exe == "uvms-controller" || exe == "uvms-observer") {
       r.policy = SchedPolicy::kFifo;
     } else if (exe == "uvms-optimizer") {
-      r.policy = SchedPolicy::kIdle;  // the gains are asynchronous: a late solve only delays them
+      // Realtime: the gains are asynchronous, a late solve only delays them (uvms-compose runs
+      // it on other in lockstep, where the loop waits for them).
+      r.policy = SchedPolicy::kIdle;
     } else {
       r.policy = SchedPolicy::kOther;  // the recorder: on idle it would starve (DESIGN.md 10.3)
     }
@@ -137,6 +139,11 @@ void Validate(SectionChecker& c, const Scenario& s) {
     if (!seen.emplace(s.processes[i].name, i).second) {
       c.fail({"processes", i, "name"}, "duplicate process name '" + s.processes[i].name + "'");
     }
+  }
+  if (s.vehicles > 1 && s.vehicle >= s.vehicles) {
+    c.fail({"vehicle"}, detail::cat("vehicle ", std::to_string(s.vehicle), " is not one of the fleet's 0..",
+                                    std::to_string(s.vehicles - 1), " (vehicles: ",
+                                    std::to_string(s.vehicles), ")"));
   }
   validate_hosts(c, s);
 }

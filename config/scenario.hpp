@@ -282,6 +282,12 @@ struct Scenario {
   Clock clock = Clock::kLockstep;
   std::uint64_t seed = 1;
   std::uint32_t vehicle = 0;
+  /// A fleet (DESIGN.md section 10.6): vehicles 0..vehicles-1, each with its own plant,
+  /// observer and controller (uvms-compose starts them), one optimiser pool for all.
+  std::uint32_t vehicles = 1;
+  /// Vehicle k starts at initial.position + k fleet_offset_m and its object is at
+  /// target.object_position + k fleet_offset_m (NED, m): the same task, side by side.
+  std::array<double, 3> fleet_offset_m{0, 4, 0};
   double duration_s = 30.0;
   ModelSection model{};
   UncertaintySection uncertainty{};
@@ -315,7 +321,16 @@ void Visit(Archive& a, Scenario& s) {
   a.Field("clock", s.clock,
           {.help = "lockstep (simulated time, nodes step together) or realtime (wall clock)"});
   a.Field("seed", s.seed, {.help = "base random seed"});
-  a.Field("vehicle", s.vehicle, {.min = 0, .max = 1000, .help = "vehicle id"});
+  a.Field("vehicle", s.vehicle,
+          {.min = 0, .max = 1000,
+           .help = "vehicle id (of a fleet: which vehicle a process serves; uvms-compose sets it)"});
+  a.Field("vehicles", s.vehicles,
+          {.min = 1, .max = 16,
+           .help = "fleet size: uvms-compose starts plant, observer and controller per vehicle "
+                   "(ids 0..vehicles-1) and one optimiser pool serving all"});
+  a.Field("fleet_offset_m", s.fleet_offset_m,
+          {.unit = "m",
+           .help = "vehicle k's initial position and object are offset by k times this (NED)"});
   a.Field(
       "duration_s", s.duration_s,
       {.unit = "s", .min = 0, .max = 1e6, .min_exclusive = true, .help = "simulated time to run"});
@@ -390,6 +405,27 @@ Scenario scenario_for_host(Scenario scenario, const std::string& host);
 
 /// The host of the discovery server (the recorder's, else the first host's); "" without hosts.
 std::string discovery_host(const Scenario& scenario);
+
+/// The vehicles of the run: {vehicle} alone, or 0..vehicles-1 for a fleet.
+std::vector<std::uint32_t> fleet_vehicles(const Scenario& scenario);
+/// The seed of this vehicle's random draws (disturbance, sensors, the optimiser's search):
+/// the scenario seed for vehicle 0, else a mix of (seed, vehicle). The nominal model's error
+/// (uncertainty) is the run's, one model for every vehicle.
+std::uint64_t vehicle_seed(const Scenario& scenario);
+/// initial and target of this vehicle (offset by vehicle x fleet_offset_m).
+InitialSection initial_of(const Scenario& scenario);
+TargetSection target_of(const Scenario& scenario);
+/// Whether optimiser instance j of the pool solves for `vehicle`: every instance for one
+/// vehicle (islands of one search, as without a fleet); with more vehicles than instances,
+/// vehicle index i goes to instance i mod K; with more instances, instance j to vehicle index
+/// j mod N (islands again).
+bool serves(const Scenario& scenario, int instance, std::uint32_t vehicle);
+/// How many instances solve for `vehicle` (its islands).
+int islands_of(const Scenario& scenario, std::uint32_t vehicle);
+/// The vehicle a process entry serves (its `--set vehicle=K`), if it names one.
+std::optional<std::uint32_t> process_vehicle(const ProcessConfig& p);
+/// The optimiser instance a process entry is (its `--set optimizer.instance=J`), if any.
+std::optional<int> process_instance(const ProcessConfig& p);
 
 /// How many processes of the graph run `command` (by file name, e.g. "uvms-controller").
 std::size_t processes_in_graph(const Scenario& scenario, std::string_view command);

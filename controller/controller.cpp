@@ -40,7 +40,7 @@ void Controller::record_gamma(double gamma) {
 
 Controller::Controller(const model::Model& nominal, const config::Scenario& s, const Vec12& q0,
                        double dt)
-    : reference_(nominal, s.target, s.reference, s.initial, s.plant, q0, dt),
+    : reference_(nominal, config::target_of(s), s.reference, config::initial_of(s), s.plant, q0, dt),
       law_(nominal, s.controller.law, s.controller, s.plant),
       bounds_(s.gains),
       dt_(dt) {

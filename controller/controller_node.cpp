@@ -112,8 +112,12 @@ class ControllerNode {
                       un::stream_deadline(s_), rt_.intake().gate(ud::topics::kState));
       realtime();
     }
-    commands_.wait_for_acknowledgments(1s);
-    references_.wait_for_acknowledgments(1s);
+    // The recorder hears the last samples (the liveness timeout, as the plant waits: a
+    // loaded recorder, behind a fleet's real-time nodes, acknowledged 17 references too late
+    // for a 1 s wait).
+    const auto acks = seconds(s_.dds.liveness_timeout_s);
+    commands_.wait_for_acknowledgments(acks);
+    references_.wait_for_acknowledgments(acks);
     write_metrics();
     rt_.results_ready(0);  // before the endpoints are deleted
     return 0;
@@ -243,7 +247,8 @@ class ControllerNode {
       // The first state came: every reader of the graph exists (the plant waited for the
       // optimisers' state readers too). Reference 0 must reach the optimiser instances.
       references_.wait_for_readers(uvms::config::recorders_in_graph(s_) +
-                                       static_cast<std::size_t>(instances_),
+                                       static_cast<std::size_t>(
+                                           uvms::lockstep::optimizer_readers(s_)),
                                    seconds(s_.dds.discovery_timeout_s));
     }
     gains_.on_step(st.seq());

@@ -24,6 +24,10 @@ GainsSchedule gains_schedule(const config::Scenario& s) {
 }
 
 int gains_instances(const config::Scenario& s) {
+  return law_traits(s.controller.law).optimised ? config::islands_of(s, s.vehicle) : 0;
+}
+
+int optimizer_readers(const config::Scenario& s) {
   return law_traits(s.controller.law).optimised ? s.optimizer.instances : 0;
 }
 

@@ -45,9 +45,15 @@ struct GainsSchedule {
 /// From the scenario: P = round(optimizer.period_s / dt) (>= 1), D, last step of duration_s.
 GainsSchedule gains_schedule(const config::Scenario& s);
 
-/// How many optimiser instances the consumers wait for: optimizer.instances when the law
-/// takes optimised gains (proposed, ctc_ndo, ctc_hinf, ctc), else 0.
+/// How many optimiser instances the consumers of this vehicle wait for: those solving for it
+/// (config::islands_of: optimizer.instances without a fleet) when the law takes optimised
+/// gains (proposed, ctc_ndo, ctc_hinf, ctc), else 0.
 int gains_instances(const config::Scenario& s);
+
+/// How many optimiser instances read each vehicle's states, references and estimates: all of
+/// the pool's (every instance reads every vehicle's, also in a fleet) when the law takes
+/// optimised gains, else 0. What the writers of those streams wait for before sample 0.
+int optimizer_readers(const config::Scenario& s);
 
 /// The gains messages received, by (period, instance).
 class GainsBook {

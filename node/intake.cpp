@@ -45,6 +45,7 @@ Intake::TopicGate& Intake::add(std::string_view topic, WriterRule rule) {
   g.topic = std::string(topic);
   g.rule = std::move(rule);
   g.seen.reserve(16);
+  g.bound.reserve(32);
   return g;
 }
 
@@ -58,9 +59,11 @@ std::optional<bool> Intake::entitled(const TopicGate& g, const dds::Guid& writer
          std::find(g.rule.roles.begin(), g.rule.roles.end(), id->role) != g.rule.roles.end();
 }
 
-bool Intake::accept_writer(TopicGate& g, const dds::Guid& writer) {
+bool Intake::accept_writer(TopicGate& g, const dds::Guid& writer, std::uint32_t vehicle) {
   std::lock_guard lk(g.m);
-  if (g.has_bound && writer == g.bound) return true;
+  auto b = std::find_if(g.bound.begin(), g.bound.end(),
+                        [&](const auto& e) { return e.first == vehicle; });
+  if (b != g.bound.end() && writer == b->second) return true;
   auto it =
       std::find_if(g.seen.begin(), g.seen.end(), [&](const auto& e) { return e.first == writer; });
   bool ok = false;
@@ -77,9 +80,13 @@ bool Intake::accept_writer(TopicGate& g, const dds::Guid& writer) {
   if (!g.rule.single) return true;
   // A writer of the role: it takes the binding if there is none, or if the bound writer's
   // participant has left discovery (a restarted node); otherwise it is a duplicate.
-  if (g.has_bound && p_.peer_user_data(g.bound)) return false;
-  g.bound = writer;
-  g.has_bound = true;
+  if (b != g.bound.end()) {
+    if (p_.peer_user_data(b->second)) return false;
+    b->second = writer;
+    return true;
+  }
+  if (g.bound.size() == g.bound.capacity()) return false;  // more vehicles than a fleet has
+  g.bound.emplace_back(vehicle, writer);
   return true;
 }
 

@@ -10,6 +10,8 @@
 //    rebinds only once that writer's participant is gone from discovery (left, or its DDS
 //    lease expired): a second writer of the role meanwhile, or any writer of another role or
 //    run or without an identity, is a foreign writer. Optimiser gains accept every optimiser.
+//    Binding is per vehicle (the sample's key): in a fleet, every vehicle's plant writes
+//    uvms/state, and a reader of all vehicles (the recorder, the optimiser pool) binds to each.
 //
 // A refused sample never reaches the node: nothing changes, and it is counted per topic and
 // reason (metrics "rejected"; uvms-compose sums them into summary.json). Samples of bound
@@ -60,7 +62,7 @@ class Intake {
     TopicGate& g = add(spec.name, std::move(rule));
     return [this, &g](const T& m, const dds::SampleMeta& meta) {
       if (auto r = check(m, limits_)) return g.refuse(*r);
-      if (!accept_writer(g, meta.writer)) return g.refuse(Reject::kForeignWriter);
+      if (!accept_writer(g, meta.writer, m.vehicle())) return g.refuse(Reject::kForeignWriter);
       return true;
     };
   }
@@ -77,10 +79,9 @@ class Intake {
     std::string topic;
     WriterRule rule;
     std::array<std::atomic<std::uint64_t>, kRejectReasons> counts{};
-    // Binding (under m).
+    // Binding (under m): the bound writer per vehicle (fixed capacity: a fleet is small).
     std::mutex m;
-    dds::Guid bound{};
-    bool has_bound = false;
+    std::vector<std::pair<std::uint32_t, dds::Guid>> bound;
     // Writers seen and whether they hold the topic's role in this run (few: fixed capacity).
     std::vector<std::pair<dds::Guid, bool>> seen;
     bool refuse(Reject r) {
@@ -89,7 +90,7 @@ class Intake {
     }
   };
   TopicGate& add(std::string_view topic, WriterRule rule);
-  bool accept_writer(TopicGate& g, const dds::Guid& writer);
+  bool accept_writer(TopicGate& g, const dds::Guid& writer, std::uint32_t vehicle);
   // Whether `writer`'s participant says it holds g's role in our run (nullopt: not discovered).
   std::optional<bool> entitled(const TopicGate& g, const dds::Guid& writer) const;
 

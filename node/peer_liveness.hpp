@@ -25,14 +25,16 @@ namespace uvms::node {
 /// The health heartbeat period for a liveness timeout: a quarter of it, within [50 ms, 1 s].
 std::chrono::milliseconds health_period(double liveness_timeout_s);
 
-/// The names of the scenario's processes that run `command` (e.g. "uvms-optimizer").
+/// The names of the scenario's processes that run `command` (e.g. "uvms-optimizer") for this
+/// vehicle: in a fleet, not another vehicle's, nor an optimiser instance that does not solve
+/// for this one.
 std::vector<std::string> nodes_running(const config::Scenario& s, std::string_view command);
 
 class PeerLiveness {
  public:
   using Clock = std::chrono::steady_clock;
 
-  /// Watches the nodes named `nodes` (of this scenario's vehicle) on uvms/health.
+  /// Watches the nodes named `nodes` on uvms/health.
   /// gate: the health reader's (node/intake.hpp: nodes of this run only; none: every sample).
   PeerLiveness(dds::Participant& p, const config::Scenario& s, std::vector<std::string> nodes,
                dds::Gate<uvms::Health> gate = {});
@@ -54,7 +56,6 @@ class PeerLiveness {
     Clock::time_point last{};
     bool alive = false;
   };
-  std::uint32_t vehicle_;
   Clock::duration timeout_;
   std::map<std::string, Peer> peers_;
   dds::Reader<uvms::Health> reader_;

@@ -52,12 +52,14 @@ int run(un::NodeRuntime& rt) {
 
   ud::Writer<uvms::Estimate> estimates(rt.participant(), ud::topics::kEstimate, {},
                                        un::stream_deadline(s));
+  // (Every vehicle's plant, controller and the whole optimiser pool read every estimate.)
   const std::size_t estimate_readers =
-      1 + uvms::config::recorders_in_graph(s) +
+      std::max<std::size_t>(1, uvms::config::processes_in_graph(s, "uvms-plant")) +
+      uvms::config::recorders_in_graph(s) +
       (uvms::control::law_traits(s.controller.law).uses_estimate
            ? uvms::config::processes_in_graph(s, "uvms-controller")
            : 0) +
-      static_cast<std::size_t>(uvms::lockstep::gains_instances(s));
+      static_cast<std::size_t>(uvms::lockstep::optimizer_readers(s));
   // Realtime polls a reader; lockstep answers in a callback reader (below).
   std::optional<ud::Reader<uvms::State>> states;
   if (s.clock == uvms::config::Clock::kRealtime) {
@@ -260,7 +262,7 @@ int run(un::NodeRuntime& rt) {
     m["observer"]["bandwidth"] = std::vector<double>(l.lambda.data(), l.lambda.data() + 12);
     m["observer"]["bandwidth_feasible"] = l.feasible;
   }
-  estimates.wait_for_acknowledgments(1s);
+  estimates.wait_for_acknowledgments(seconds(s.dds.liveness_timeout_s));  // as the plant
   rt.results_ready(0);  // before the endpoints are deleted
   return 0;
 }

@@ -307,7 +307,7 @@ Evaluator::Evaluator(const model::Model& nominal, const config::Scenario& s)
   u0_cap_ = std::isfinite(f_max) && f_max > 0 ? f_max : 1.0;
 
   // The observer's Mbar: M_q at its state 0, the scenario's initial state.
-  const plant::InitialState init = plant::initial_state(s.initial);
+  const plant::InitialState init = plant::initial_state(config::initial_of(s));
   Vec12 q0;
   q0.head<3>() = init.p;
   q0.segment<3>(3) = model::euler_from_quaternion(init.quat);

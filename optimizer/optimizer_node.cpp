@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -55,32 +56,41 @@ double percentile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
+// One optimiser process of the pool (DESIGN.md section 10.6): it solves for every vehicle it
+// serves (config::serves), each with its own snapshots, solver, warm start and migration book,
+// so that each vehicle's solutions are those of a run of that vehicle alone.
 class OptimizerNode {
  public:
   explicit OptimizerNode(un::NodeRuntime& rt)
       : rt_(rt),
         s_(rt.scenario()),
         instance_(s_.optimizer.instance),
-        instances_(uvms::lockstep::gains_instances(s_)),
         schedule_(uvms::lockstep::gains_schedule(s_)),
-        lockstep_(s_.clock == uvms::config::Clock::kLockstep),
-        book_(instances_),
-        snapshots_(s_, schedule_, lockstep_) {
-    if (instances_ > 0 && instance_ >= s_.optimizer.instances) {
+        lockstep_(s_.clock == uvms::config::Clock::kLockstep) {
+    if (s_.optimizer.instances > 0 && instance_ >= s_.optimizer.instances) {
       throw std::invalid_argument("optimizer.instance " + std::to_string(instance_) +
                                   " must be below optimizer.instances " +
                                   std::to_string(s_.optimizer.instances));
     }
+    const bool optimised = uvms::control::law_traits(s_.controller.law).optimised;
+    for (const auto v : uvms::config::fleet_vehicles(s_)) {
+      if (!optimised || !uvms::config::serves(s_, instance_, v)) continue;
+      uvms::config::Scenario sv = s_;
+      sv.vehicle = v;
+      work_.push_back(std::make_unique<Work>(std::move(sv), schedule_, lockstep_));
+    }
   }
 
   int run() {
-    if (instances_ == 0) {
+    if (work_.empty()) {
       // Nothing to optimise: stay up (compose keeps the process list) but publish nothing.
       rt_.health().set_state(uvms::NODE_RUNNING,
                              std::string("idle: law ") +
                                  std::string(uvms::config::enum_name(s_.controller.law)) +
                                  (s_.optimizer.instances == 0 ? " with optimizer.instances 0"
-                                                              : " takes no optimised gains"));
+                                  : uvms::control::law_traits(s_.controller.law).optimised
+                                      ? " (no vehicle for this instance)"
+                                      : " takes no optimised gains"));
       while (!rt_.wait_for_stop(1s)) {
       }
       write_metrics();
@@ -88,7 +98,7 @@ class OptimizerNode {
     }
     truth_ = uvms::model::load_model_params(s_);
     nominal_.emplace(uvms::model::nominal_params(truth_, s_));
-    solver_.emplace(*nominal_, s_, instance_);
+    for (auto& w : work_) w->solver.emplace(*nominal_, w->s, instance_);
     auto& p = rt_.participant();
     references_.emplace(p, ud::topics::kReference, ud::topics::kReference.reader_all_profile,
                         ud::EndpointOptions{}, rt_.intake().gate(ud::topics::kReference));
@@ -98,24 +108,29 @@ class OptimizerNode {
                       ud::EndpointOptions{}, rt_.intake().gate(ud::topics::kGains));
     gains_out_.emplace(p, ud::topics::kGains);
     // Reference 0 and estimate 0 must not be lost (VOLATILE streams): our readers match their
-    // writers before we subscribe to uvms/state, which the plant counts before it publishes
-    // state 0; the controller and the observer wait for our readers on their side before
-    // they write reference 0 and estimate 0.
+    // writers (every vehicle's controller and observer) before we subscribe to uvms/state,
+    // which the plants count before they publish state 0; the controllers and the observers
+    // wait for our readers on their side before they write reference 0 and estimate 0.
     const auto discovery = seconds(s_.dds.discovery_timeout_s);
-    references_->wait_for_writers(1, discovery);
-    estimates_->wait_for_writers(1, discovery);
+    const auto per_vehicle = uvms::config::fleet_vehicles(s_).size();
+    references_->wait_for_writers(per_vehicle, discovery);
+    estimates_->wait_for_writers(per_vehicle, discovery);
     states_.emplace(p, ud::topics::kState, ud::topics::kState.reader_all_profile,
                     ud::EndpointOptions{}, rt_.intake().gate(ud::topics::kState));
-    msg_.vehicle(s_.vehicle);
-    msg_.instance(static_cast<std::uint32_t>(instance_));
-    msg_.algorithm(static_cast<uvms::Algorithm>(static_cast<int>(s_.optimizer.algorithm) + 1));
+    for (auto& w : work_) {
+      w->msg.vehicle(w->s.vehicle);
+      w->msg.instance(static_cast<std::uint32_t>(instance_));
+      w->msg.algorithm(static_cast<uvms::Algorithm>(static_cast<int>(s_.optimizer.algorithm) + 1));
+    }
     rt_.health().set_state(uvms::NODE_RUNNING, "waiting for the first snapshot");
 
     while (!rt_.stop_requested()) {
-      const auto w = states_->wait(50ms);
-      if (w == ud::WaitResult::kShutdown) break;
+      const auto r = states_->wait(50ms);
+      if (r == ud::WaitResult::kShutdown) break;
       drain();
-      if (auto snap = snapshots_.take()) solve(*snap);
+      for (auto& w : work_) {
+        if (auto snap = w->snapshots.take()) solve(*w, *snap);
+      }
     }
     gains_out_->wait_for_acknowledgments(1s);
     write_metrics();
@@ -124,75 +139,103 @@ class OptimizerNode {
   }
 
  private:
+  // What this process keeps for one vehicle it solves for.
+  struct Work {
+    Work(uvms::config::Scenario scenario, const uvms::lockstep::GainsSchedule& schedule,
+         bool lockstep)
+        : s(std::move(scenario)),
+          islands(uvms::config::islands_of(s, s.vehicle)),
+          book(islands),
+          snapshots(s, schedule, lockstep) {}
+    uvms::config::Scenario s;  // vehicle = this vehicle: its seed, start and object
+    int islands;               // the instances solving for it (migration between them)
+    uvms::lockstep::GainsBook book;
+    uvms::lockstep::SnapshotAssembler snapshots;
+    std::optional<uvms::opt::GainsSolver> solver;
+    uvms::Gains msg;
+    bool solved_any = false;
+    std::uint64_t last_period = 0;
+    std::uint64_t solves = 0;
+  };
+
+  Work* work_for(std::uint32_t vehicle) {
+    for (auto& w : work_) {
+      if (w->s.vehicle == vehicle) return w.get();
+    }
+    return nullptr;
+  }
+
   void drain() {
     states_->take_all([&](const uvms::State& m) {
-      if (m.vehicle() == s_.vehicle) {
-        snapshots_.add_state(m.seq(), m.t_ns(), vec12(m.q()), vec12(m.dq()));
+      if (auto* w = work_for(m.vehicle())) {
+        w->snapshots.add_state(m.seq(), m.t_ns(), vec12(m.q()), vec12(m.dq()));
       }
     });
     references_->take_all([&](const uvms::Reference& m) {
-      if (m.vehicle() == s_.vehicle) {
-        snapshots_.add_reference(m.state_seq(), vec12(m.q_d()), vec12(m.dq_d()), vec12(m.ddq_d()));
+      if (auto* w = work_for(m.vehicle())) {
+        w->snapshots.add_reference(m.state_seq(), vec12(m.q_d()), vec12(m.dq_d()),
+                                   vec12(m.ddq_d()));
       }
     });
     estimates_->take_all([&](const uvms::Estimate& m) {
-      if (m.vehicle() == s_.vehicle) snapshots_.add_estimate(m.state_seq(), vec12(m.tau_c()));
+      if (auto* w = work_for(m.vehicle())) w->snapshots.add_estimate(m.state_seq(), vec12(m.tau_c()));
     });
     // Kept for lockstep migration only (realtime never migrates): the book grew by every
     // gains message of the run in realtime, 0.6 MB a minute (bench/soak.sh).
-    gains_in_->take_all([&](const uvms::Gains& m) {
-      if (migrates() && m.vehicle() == s_.vehicle) book_.add(un::from_message(m));
-    });
+    gains_in_->take_all([&](const uvms::Gains& m) { keep_for_migration(m); });
   }
 
-  bool migrates() const { return lockstep_ && instances_ >= 2; }
+  void keep_for_migration(const uvms::Gains& m) {
+    auto* w = work_for(m.vehicle());
+    if (w != nullptr && migrates(*w)) w->book.add(un::from_message(m));
+  }
 
-  // Lockstep migration: the other instances' solutions of period n - 1.
-  std::vector<std::vector<double>> migrants(std::uint64_t n) {
+  bool migrates(const Work& w) const { return lockstep_ && w.islands >= 2; }
+
+  // Lockstep migration: the other islands' solutions of period n - 1 for this vehicle.
+  std::vector<std::vector<double>> migrants(Work& w, std::uint64_t n) {
     std::vector<std::vector<double>> out;
-    if (!lockstep_ || instances_ < 2 || n == 0 || !solved_any_ || last_period_ + 1 != n) {
-      return out;
-    }
-    const auto others = [&] { return uvms::lockstep::migrants_available(book_, n, instance_); };
+    if (!migrates(w) || n == 0 || !w.solved_any || w.last_period + 1 != n) return out;
+    const auto others = [&] { return uvms::lockstep::migrants_available(w.book, n, instance_); };
     const auto deadline = Clock::now() + seconds(s_.optimizer.timeout_s);
-    while (others() < instances_ - 1 && Clock::now() < deadline && !rt_.stop_requested()) {
+    while (others() < w.islands - 1 && Clock::now() < deadline && !rt_.stop_requested()) {
       gains_in_->wait(50ms);
-      gains_in_->take_all([&](const uvms::Gains& m) {
-        if (m.vehicle() == s_.vehicle) book_.add(un::from_message(m));
-      });
+      gains_in_->take_all([&](const uvms::Gains& m) { keep_for_migration(m); });
     }
-    if (others() < instances_ - 1) ++late_migrations_;
-    out = uvms::lockstep::migrants(book_, n, instance_, solver_->evaluator());
+    if (others() < w.islands - 1) ++late_migrations_;
+    out = uvms::lockstep::migrants(w.book, n, instance_, w.solver->evaluator());
     migrations_ += out.size();
     return out;
   }
 
-  void solve(const uvms::opt::Snapshot& snap) {
-    if (!solved_any_) {
-      // uvms/gains keeps one sample per instance for late joiners: the readers the plant waits
-      // for (recorder, observer, controller, ...) and the other islands must be matched before
-      // the first solution goes out, or they would see only the newest. At most 2 s: a state
-      // reader that does not read gains (a test's) must not stall the run.
+  void solve(Work& w, const uvms::opt::Snapshot& snap) {
+    if (!first_solve_done_) {
+      // uvms/gains keeps one sample per instance for late joiners: the readers the plants wait
+      // for (recorder, observers, controllers, ...) and the other islands must be matched
+      // before the first solution goes out, or they would see only the newest. At most 2 s: a
+      // state reader that does not read gains (a test's) must not stall the run.
       // (+ 1: this process's own migration reader matches its writer too.)
-      const auto want =
-          uvms::config::state_readers_in_graph(s_) + static_cast<std::size_t>(instances_);
+      const auto want = uvms::config::state_readers_in_graph(s_) +
+                        static_cast<std::size_t>(std::max(0, s_.optimizer.instances));
       gains_out_->wait_for_readers(
           want, std::min(seconds(s_.dds.discovery_timeout_s), std::chrono::nanoseconds(2s)));
+      first_solve_done_ = true;
     }
-    const std::uint64_t n = lockstep_ ? schedule_.period_of_solve_step(snap.state_seq) : solves_;
-    const auto mig = migrants(n);
-    if (n > 0) book_.forget_before(n - 1);  // every period, also one whose migration was skipped
+    const std::uint64_t n = lockstep_ ? schedule_.period_of_solve_step(snap.state_seq) : w.solves;
+    const auto mig = migrants(w, n);
+    if (n > 0) w.book.forget_before(n - 1);  // every period, also one whose migration was skipped
     const auto t0 = Clock::now();
-    const uvms::opt::Solution sol = solver_->solve(snap, n, mig);
+    const uvms::opt::Solution sol = w.solver->solve(snap, n, mig);
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    un::to_message(sol.gains, msg_);
-    msg_.t_ns(snap.t_ns);
-    msg_.solve_time_ms(ms);
-    msg_.evaluations(sol.evals);
-    gains_out_->write(msg_);
-    solved_any_ = true;
-    snapshots_.solved(snap.state_seq);
-    last_period_ = n;
+    un::to_message(sol.gains, w.msg);
+    w.msg.t_ns(snap.t_ns);
+    w.msg.solve_time_ms(ms);
+    w.msg.evaluations(sol.evals);
+    gains_out_->write(w.msg);
+    w.solved_any = true;
+    w.snapshots.solved(snap.state_seq);
+    w.last_period = n;
+    ++w.solves;
     ++solves_;
     feasible_ += sol.eval.feasible ? 1 : 0;
     below_seed_ += sol.gains.cost < sol.gains.seed_cost ? 1 : 0;
@@ -220,6 +263,8 @@ class OptimizerNode {
     m["gamma"] = {
         {"p50", percentile(gammas_, 0.5)},
         {"min", gammas_.empty() ? 0.0 : *std::min_element(gammas_.begin(), gammas_.end())}};
+    m["vehicles"] = nlohmann::json::object();  // solves per vehicle served
+    for (const auto& w : work_) m["vehicles"][std::to_string(w->s.vehicle)] = w->solves;
     if (instance_ == 0) {  // one instance speaks for the run's summary.json
       auto& sum = rt_.metrics()["summary"];
       sum["algorithm"] = std::string(uvms::config::enum_name(s_.optimizer.algorithm));
@@ -236,22 +281,17 @@ class OptimizerNode {
   un::NodeRuntime& rt_;
   const uvms::config::Scenario& s_;
   int instance_;
-  int instances_;
   uvms::lockstep::GainsSchedule schedule_;
   bool lockstep_;
-  uvms::lockstep::GainsBook book_;
+  std::vector<std::unique_ptr<Work>> work_;  // stable: SnapshotAssembler keeps its scenario
   uvms::model::ModelParams truth_;
   std::optional<uvms::model::Model> nominal_;
-  std::optional<uvms::opt::GainsSolver> solver_;
   std::optional<ud::Reader<uvms::State>> states_;
   std::optional<ud::Reader<uvms::Reference>> references_;
   std::optional<ud::Reader<uvms::Estimate>> estimates_;
   std::optional<ud::Reader<uvms::Gains>> gains_in_;
   std::optional<ud::Writer<uvms::Gains>> gains_out_;
-  uvms::lockstep::SnapshotAssembler snapshots_;  // after schedule_ and lockstep_
-  uvms::Gains msg_;
-  bool solved_any_ = false;
-  std::uint64_t last_period_ = 0;
+  bool first_solve_done_ = false;
   std::uint64_t solves_ = 0, feasible_ = 0, below_seed_ = 0, migrations_ = 0, late_migrations_ = 0;
   std::vector<double> solve_ms_, evals_, gammas_;
 };

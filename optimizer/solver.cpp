@@ -65,7 +65,7 @@ SolveOptions GainsSolver::options(std::uint64_t period, const std::vector<double
                                   std::uint64_t max_evals, bool trace) const {
   SolveOptions o;
   o.max_evals = max_evals ? max_evals : static_cast<std::uint64_t>(scenario_.optimizer.max_evals);
-  o.seed = solve_seed(scenario_.seed, instance_, period);
+  o.seed = solve_seed(config::vehicle_seed(scenario_), instance_, period);  // per vehicle
   o.trace = trace;
   if (warm != nullptr && !warm->empty()) o.starts.push_back(*warm);
   for (const auto& m : migrants) {

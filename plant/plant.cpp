@@ -43,7 +43,7 @@ PlantOptions plant_options(const config::PlantSection& s) {
 PlantOptions plant_options(const config::Scenario& s) {
   PlantOptions o = plant_options(s.plant);
   o.sensors = s.sensors;
-  o.sensor_seed = s.seed;
+  o.sensor_seed = config::vehicle_seed(s);  // per vehicle of a fleet
   o.actuators = s.actuators;
   return o;
 }

@@ -119,8 +119,8 @@ Setup make_setup(const uc::Scenario& s) {
   x.nominal = std::make_unique<um::Model>(um::nominal_params(truth_params, s));
   const up::PlantOptions options = up::plant_options(s);
   x.plant = std::make_unique<up::Plant>(*x.truth, *x.nominal, options,
-                                        up::Disturbance(s.disturbance, s.seed, options.dt_ns),
-                                        up::initial_state(s.initial));
+                                        up::Disturbance(s.disturbance, uvms::config::vehicle_seed(s), options.dt_ns),
+                                        up::initial_state(uvms::config::initial_of(s)));
   return x;
 }
 
@@ -133,7 +133,11 @@ class PlantNode {
         vehicle_(s_.vehicle),
         state_w_(rt.participant(), ud::topics::kState, {}, un::stream_deadline(s_)),
         truth_w_(rt.participant(), ud::topics::kTruth),
-        estimate_r_(rt.participant(), ud::topics::kEstimate, {}, {},
+        // Every estimate, for the estimate-error metric (a keep-last reader lost some to its
+        // depth when the plant polled late: a timing-dependent figure, and more so in a fleet,
+        // where every plant receives every vehicle's).
+        estimate_r_(rt.participant(), ud::topics::kEstimate,
+                    ud::topics::kEstimate.reader_all_profile, {},
                     rt.intake().gate(ud::topics::kEstimate)),
         publish_wall_(kPublishRing),
         publish_seq_(kPublishRing, ~0ULL),
@@ -194,7 +198,7 @@ class PlantNode {
     // The optimiser instances (when the law takes their gains) read every state too, and
     // period 0 is solved on state 0.
     const auto readers = uvms::config::state_readers_in_graph(s_) +
-                         static_cast<std::size_t>(uvms::lockstep::gains_instances(s_));
+                         static_cast<std::size_t>(uvms::lockstep::optimizer_readers(s_));
     if (readers > 0 && state_w_.wait_for_readers(readers, left()) != ud::WaitResult::kReady) {
       peers_missing_ = true;
     }
@@ -264,12 +268,17 @@ class PlantNode {
     });
   }
 
+  // The estimates still on their way at the end. In lockstep the observer answers every state:
+  // until each state has its estimate (a loaded machine, a fleet, delays the last ones past a
+  // 20 ms gap), for at most the liveness timeout; realtime, until a 20 ms gap (100 ms at most).
   void drain_estimates() {
     if (errors_.estimates() == 0) return;
-    const auto deadline = Clock::now() + std::chrono::milliseconds(100);
+    const auto deadline = Clock::now() + (lockstep_ ? liveness_ : std::chrono::milliseconds(100));
     while (Clock::now() < deadline && !rt_.stop_requested()) {
       poll_estimates();
-      if (estimate_r_.wait(std::chrono::milliseconds(20)) != ud::WaitResult::kReady) break;
+      if (lockstep_ && errors_.estimates() >= state_w_.written()) break;
+      const auto r = estimate_r_.wait(std::chrono::milliseconds(20));
+      if (r == ud::WaitResult::kShutdown || (!lockstep_ && r != ud::WaitResult::kReady)) break;
     }
     poll_estimates();
   }

@@ -21,9 +21,9 @@ struct Simulation::Parts {
         options(plant::plant_options(s)),
         plant(truth, nominal, options,
               s.disturbance.enabled
-                  ? plant::Disturbance(s.disturbance, s.seed, options.dt_ns)
+                  ? plant::Disturbance(s.disturbance, config::vehicle_seed(s), options.dt_ns)
                   : plant::Disturbance::none(options.dt_ns),
-              plant::initial_state(s.initial)),
+              plant::initial_state(config::initial_of(s))),
         dt(static_cast<double>(options.dt_ns) * 1e-9),
         schedule(lockstep::gains_schedule(s)),
         book(lockstep::gains_instances(s)),

@@ -116,10 +116,36 @@ uc::Scenario add_discovery_server(uc::Scenario s) {
   return s;
 }
 
-// The graph uvms-compose runs: optimiser instances, the discovery server, and on `--host`
-// that host's network (config::scenario_for_host).
+// A fleet (vehicles: N > 1): each uvms-plant, uvms-observer and uvms-controller entry once per
+// vehicle, with --set vehicle=k; vehicle 0's keeps the entry's name, vehicle k's is NAME-vK.
+// An entry that names its vehicle itself is started as given. One optimiser pool serves all.
+uc::Scenario expand_vehicles(uc::Scenario s) {
+  if (s.vehicles <= 1) return s;
+  std::vector<uc::ProcessConfig> out;
+  for (const auto& p : s.processes) {
+    const auto exe = fs::path(p.command).filename();
+    const bool per_vehicle =
+        exe == "uvms-plant" || exe == "uvms-observer" || exe == "uvms-controller";
+    if (!per_vehicle || uc::process_vehicle(p)) {
+      out.push_back(p);
+      continue;
+    }
+    for (const auto v : uc::fleet_vehicles(s)) {
+      uc::ProcessConfig c = p;
+      if (v > 0) c.name = p.name + "-v" + std::to_string(v);
+      c.args.push_back("--set");
+      c.args.push_back("vehicle=" + std::to_string(v));
+      out.push_back(std::move(c));
+    }
+  }
+  s.processes = std::move(out);
+  return s;
+}
+
+// The graph uvms-compose runs: vehicles, optimiser instances, the discovery server, and on
+// `--host` that host's network (config::scenario_for_host).
 uc::Scenario expand_graph(uc::Scenario s, const std::string& host = "") {
-  s = expand_optimizers(std::move(s));
+  s = expand_optimizers(expand_vehicles(std::move(s)));
   if (!host.empty()) s = uc::scenario_for_host(std::move(s), host);
   return add_discovery_server(std::move(s));
 }
@@ -282,6 +308,7 @@ struct RemoteProcess {
   std::string metrics;
   std::string host_outcome;  // its host's part of the run, once ended
   bool lost_said = false;
+  bool end_said = false;
 };
 
 class Run {
@@ -437,6 +464,17 @@ class Run {
     });
   }
 
+  // The run ends when every ends_run process (a fleet's plants; of every host) has finished.
+  bool all_ends_run_finished() const {
+    for (const auto& c : children_) {
+      if (c.config.ends_run && !(c.finished && c.exit_code && *c.exit_code == 0)) return false;
+    }
+    for (const auto& [name, p] : remote_) {
+      if (p.config.ends_run && !(p.finished && p.exit_code == 0)) return false;
+    }
+    return true;
+  }
+
   // The other hosts' processes, during the run: an outcome when one of them ends it.
   std::string remote_outcome() {
     take_reports();
@@ -444,9 +482,10 @@ class Run {
     const auto lost_after = std::chrono::duration<double>(s_.dds.liveness_timeout_s + 1.0);
     for (auto& [name, p] : remote_) {
       if (p.finished) {
-        if (p.exit_code == 0 && p.config.ends_run) {
+        if (p.exit_code == 0 && p.config.ends_run && !p.end_said) {
+          p.end_said = true;
           say(name + " finished on host " + p.config.host);
-          return "completed";
+          if (all_ends_run_finished()) return "completed";
         }
         // Its host stopped its part (Ctrl-C, a failure, a timeout): the run ends here too.
         if (!p.host_outcome.empty() && p.host_outcome != "completed" && !p.lost_said) {
@@ -632,6 +671,12 @@ class Run {
     bool wants_realtime = false;
     for (auto& c : children_) {
       c.sched = uc::resolve_sched(c.config);
+      // In lockstep the loop waits for the gains: an optimiser on idle would starve behind the
+      // other nodes (a fleet keeps both cores busy while some vehicles wait for their gains).
+      if (s_.clock == uc::Clock::kLockstep && c.config.sched == uc::SchedPolicy::kAuto &&
+          c.sched.policy == uc::SchedPolicy::kIdle) {
+        c.sched = {};
+      }
       wants_realtime |= c.sched.policy == uc::SchedPolicy::kFifo ||
                         c.sched.policy == uc::SchedPolicy::kRr;
     }
@@ -710,7 +755,7 @@ class Run {
     if (code == 0) {
       c.finished = true;
       say(c.config.name + " finished");
-      return c.config.ends_run ? "completed" : "";
+      return c.config.ends_run && all_ends_run_finished() ? "completed" : "";
     }
     if (c.config.restart == uc::RestartPolicy::kOnFailure && c.restarts < c.config.max_restarts) {
       ++c.restarts;
@@ -825,6 +870,23 @@ class Run {
     j["processes"] = nlohmann::json::object();
     j["nodes"] = nlohmann::json::object();
     bool deterministic = s_.clock == uc::Clock::kLockstep;
+    // A node's "summary" block holds the run figures it owns (DESIGN.md section 8).
+    const auto merge = [&](nlohmann::json& into, const nlohmann::json& block) {
+      for (auto& [k, v] : block.items()) {
+        if (k == "deterministic") {
+          deterministic = deterministic && v.is_boolean() && v.get<bool>();
+        } else if ((k == "degraded_steps" || k == "deadline_misses") && v.is_number() &&
+                   into.contains(k) && into[k].is_number()) {
+          into[k] = into[k].get<std::uint64_t>() + v.get<std::uint64_t>();  // counted per node
+        } else {
+          into[k] = v;
+        }
+      }
+    };
+    // A fleet: the top level is vehicle 0's (and the pool's, the recorder's), as without one;
+    // each vehicle's own figures under vehicles[i].
+    const auto fleet = uc::fleet_vehicles(s_);
+    std::map<std::uint32_t, nlohmann::json> per_vehicle;
     for (const auto& c : children_) {
       auto& p = j["processes"][c.config.name];
       p["exit_code"] = c.exit_code ? nlohmann::json(*c.exit_code) : nlohmann::json(nullptr);
@@ -837,18 +899,10 @@ class Run {
       }
       try {
         nlohmann::json m = uc::read_json_file(mf);
-        // A node's "summary" block holds the run figures it owns (DESIGN.md section 8).
         if (m.contains("summary") && m["summary"].is_object()) {
-          for (auto& [k, v] : m["summary"].items()) {
-            if (k == "deterministic") {
-              deterministic = deterministic && v.is_boolean() && v.get<bool>();
-            } else if ((k == "degraded_steps" || k == "deadline_misses") && v.is_number() &&
-                       j.contains(k) && j[k].is_number()) {
-              j[k] = j[k].get<std::uint64_t>() + v.get<std::uint64_t>();  // counted per node
-            } else {
-              j[k] = v;
-            }
-          }
+          const auto v = uc::process_vehicle(c.config);
+          if (!v || *v == fleet.front()) merge(j, m["summary"]);
+          if (v && fleet.size() > 1) merge(per_vehicle[*v], m["summary"]);
         }
         j["nodes"][c.config.name] = std::move(m);
       } catch (const std::exception& e) {
@@ -857,6 +911,39 @@ class Run {
       if (c.restarts > 0) deterministic = false;
     }
     j["deterministic"] = deterministic && outcome == "completed";
+    if (fleet.size() > 1) {
+      // vehicles: each vehicle's figures; fleet: their totals (sums of counts, worst errors).
+      nlohmann::json list = nlohmann::json::array();
+      nlohmann::json f = {{"vehicles", fleet.size()}};
+      std::uint64_t steps = 0, degraded = 0, misses = 0, updates = 0, saturated = 0;
+      double rms_max = 0, err_max = 0, rms_sum = 0;
+      for (const auto v : fleet) {
+        nlohmann::json e = per_vehicle[v];
+        e["vehicle"] = v;
+        const auto num = [&](const char* k) {
+          return e.contains(k) && e[k].is_number() ? e[k].get<double>() : 0.0;
+        };
+        steps += static_cast<std::uint64_t>(num("steps"));
+        degraded += static_cast<std::uint64_t>(num("degraded_steps"));
+        misses += static_cast<std::uint64_t>(num("deadline_misses"));
+        updates += static_cast<std::uint64_t>(num("gains_updates"));
+        saturated += static_cast<std::uint64_t>(num("saturated_steps"));
+        rms_max = std::max(rms_max, num("ee_error_rms_m"));
+        rms_sum += num("ee_error_rms_m");
+        err_max = std::max(err_max, num("ee_error_max_m"));
+        list.push_back(std::move(e));
+      }
+      f["steps"] = steps;
+      f["degraded_steps"] = degraded;
+      f["deadline_misses"] = misses;
+      f["gains_updates"] = updates;
+      f["saturated_steps"] = saturated;
+      f["ee_error_rms_m_mean"] = rms_sum / static_cast<double>(fleet.size());
+      f["ee_error_rms_m_max"] = rms_max;
+      f["ee_error_max_m"] = err_max;
+      j["vehicles"] = std::move(list);
+      j["fleet"] = std::move(f);
+    }
     // rejected: every node's refused samples (metrics "rejected", node/intake.hpp), summed per
     // topic and reason, with the total.
     {

@@ -85,3 +85,12 @@ gtest_discover_tests(multihost_test PROPERTIES LABELS "integration" TIMEOUT 600)
 gtest_discover_tests(multihost_test TEST_PREFIX "fastdds."
                      PROPERTIES LABELS "integration" TIMEOUT 600
                                 ENVIRONMENT "UVMS_DDS_VENDOR=fastdds")
+
+# Fleets: each vehicle of a lockstep fleet against its run alone.
+add_executable(fleet_test fleet_test.cpp)
+target_link_libraries(fleet_test PRIVATE uvms_config uvms_test_support nlohmann_json::nlohmann_json
+                                         GTest::gtest_main)
+uvms_target_defaults(fleet_test)
+add_dependencies(fleet_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer
+                 uvms-recorder)
+gtest_discover_tests(fleet_test PROPERTIES LABELS "integration" TIMEOUT 600)
