@@ -93,4 +93,7 @@ target_link_libraries(fleet_test PRIVATE uvms_config uvms_test_support nlohmann_
 uvms_target_defaults(fleet_test)
 add_dependencies(fleet_test uvms-compose uvms-plant uvms-observer uvms-controller uvms-optimizer
                  uvms-recorder)
-gtest_discover_tests(fleet_test PROPERTIES LABELS "integration" TIMEOUT 600)
+# Four vehicles' real-time nodes (SCHED_FIFO) and the pool fill both cores: not alongside
+# CPU-heavy tests (beside one, a controller's health heartbeats came late enough for its plant
+# to count it gone and degrade).
+gtest_discover_tests(fleet_test PROPERTIES LABELS "integration" TIMEOUT 600 RUN_SERIAL TRUE)
