@@ -16,8 +16,8 @@
 #    samples the recorder lost (target 0).
 # With --stall T:D,...: the recorder is stopped (SIGSTOP) at T seconds for D seconds (D < 1 s,
 #    the writers' history), as a shared machine stalls a process now and then: its writers'
-#    peers keep up to a second of unacknowledged samples, so the first stall shows the DDS
-#    writer caches filling to their bound and a later one that they stay there.
+#    peers keep up to a second of unacknowledged samples, so a stall shows the DDS writer
+#    caches filling, and a later one whether they grow again (bench/README.md, "Soak").
 # 4. With --heaptrack S: one more run of S seconds with every node under heaptrack (Debian
 #    package heaptrack); prints each node's top allocation sites still live at exit.
 # Writes OUT/soak.json (samples, slopes, checks). Installs heaptrack if asked and missing.

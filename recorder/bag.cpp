@@ -53,10 +53,6 @@ BagWriter::BagWriter(const std::filesystem::path& path) : path_(path) {
   }
   exec("PRAGMA journal_mode=WAL");
   exec("PRAGMA synchronous=NORMAL");
-  // A 512 KB page cache, not SQLite's 2 MB: appends touch only the right edges of the tables
-  // and indexes, and the smaller cache is full within the first seconds of a run (the 10-minute
-  // soak saw the default one grow the recorder by 2 MB through minute 2: bench/soak.sh).
-  exec("PRAGMA cache_size=-512");
   exec("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL)");
   exec("CREATE TABLE types(name TEXT PRIMARY KEY, idl TEXT NOT NULL)");
   exec(
