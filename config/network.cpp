@@ -168,9 +168,7 @@ std::string discovery_host(const Scenario& s) {
 int participants_in_graph(const Scenario& s) {
   int n = 0;
   for (const auto& p : s.processes) {
-    const bool explicit_instance =
-        std::any_of(p.args.begin(), p.args.end(),
-                    [](const std::string& a) { return a.rfind("optimizer.instance=", 0) == 0; });
+    const bool explicit_instance = process_instance(p).has_value();
     const auto exe = std::filesystem::path(p.command).filename();
     if (exe == "fastdds") continue;  // the discovery server: counted below
     n += exe == "uvms-optimizer" && !explicit_instance ? std::max(0, s.optimizer.instances) : 1;

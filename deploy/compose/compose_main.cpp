@@ -74,10 +74,8 @@ uc::Scenario expand_optimizers(uc::Scenario s) {
   std::vector<uc::ProcessConfig> out;
   const int nproc = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   for (const auto& p : s.processes) {
-    const bool explicit_instance = std::any_of(p.args.begin(), p.args.end(), [](const std::string& a) {
-      return a.rfind("optimizer.instance=", 0) == 0;
-    });
-    if (std::filesystem::path(p.command).filename() != "uvms-optimizer" || explicit_instance) {
+    if (std::filesystem::path(p.command).filename() != "uvms-optimizer" ||
+        uc::process_instance(p)) {
       out.push_back(p);  // an entry that names its instance is started as given
       continue;
     }

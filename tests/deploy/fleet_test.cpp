@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "config/metrics.hpp"
+#include "tests/support/compose_args.hpp"
 #include "tests/support/test_support.hpp"
 
 using namespace std::chrono_literals;
@@ -21,26 +22,10 @@ namespace ut = uvms::testing;
 namespace {
 
 nlohmann::json run(const fs::path& out, int domain, const std::vector<std::string>& sets) {
-  std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(),
-                                "up",
-                                (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(),
-                                "--out",
-                                out.string(),
-                                "--domain",
-                                std::to_string(domain),
-                                "--quiet",
-                                "--timeout",
-                                "300",
-                                "--set",
-                                "duration_s=2",
-                                "--set",
-                                "recorder.plots=false",
-                                "--set",
-                                "dds.vendor=" + ut::test_vendor_name()};
-  for (const auto& s : sets) {
-    argv.push_back("--set");
-    argv.push_back(s);
-  }
+  std::vector<std::string> all{"duration_s=2", "recorder.plots=false",
+                               "dds.vendor=" + ut::test_vendor_name()};
+  all.insert(all.end(), sets.begin(), sets.end());
+  const auto argv = ut::grasp_up_args(out, domain, 300, all);
   const fs::path log = out.string() + ".log";
   ut::ChildProcess c(argv, log);
   const auto st = c.wait(400s);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "config/metrics.hpp"
+#include "tests/support/compose_args.hpp"
 #include "tests/support/test_support.hpp"
 
 using namespace std::chrono_literals;
@@ -69,21 +70,7 @@ class Hosts {
 
 std::vector<std::string> compose_up(const fs::path& out, int domain,
                                     const std::vector<std::string>& sets) {
-  std::vector<std::string> argv{(ut::bin_dir() / "uvms-compose").string(),
-                                "up",
-                                (ut::source_dir() / "deploy/scenarios/grasp.yaml").string(),
-                                "--out",
-                                out.string(),
-                                "--domain",
-                                std::to_string(domain),
-                                "--quiet",
-                                "--timeout",
-                                "200"};
-  for (const auto& s : sets) {
-    argv.push_back("--set");
-    argv.push_back(s);
-  }
-  return argv;
+  return ut::grasp_up_args(out, domain, 200, sets);
 }
 
 std::vector<std::string> in_namespace(const std::string& ns, std::vector<std::string> argv) {
