@@ -2,6 +2,7 @@
 
 #include "node/peer_liveness.hpp"
 
+#include <malloc.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
@@ -56,6 +57,20 @@ nlohmann::json lock_memory_if_realtime(const std::string& prog) {
   return j;
 }
 }  // namespace
+
+// glibc's threshold for serving an allocation with its own mmap starts at 128 KiB and rises to
+// the largest such block freed. Cyclone's receive threads take 1 MiB buffers in turn and free
+// each once its last message is delivered: after the first, the buffers came from the heap,
+// where a locked process keeps every page it ever touched and an unlocked one every page
+// below the heap's top, and a buffer that could not take the previous one's place added
+// 1 MiB for good (bench/soak.sh: +1 MiB in every real-time node at about 65 s, the recorder
+// +2 MiB through minute 2). A fixed threshold keeps blocks of 256 KiB and more in their own
+// mappings, returned when freed; a fixed trim threshold of 4 MiB (about what the rise gave)
+// keeps the heap from shrinking and growing by turns.
+void fix_allocator_thresholds() {
+  ::mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+  ::mallopt(M_TRIM_THRESHOLD, 4 * 1024 * 1024);
+}
 
 RateLoopOptions loop_options(const config::Scenario& s, double phase_us) {
   RateLoopOptions o;
@@ -152,6 +167,7 @@ int run_node(int argc, char** argv, const NodeDescription& d,
   }
 
   const auto t0 = std::chrono::steady_clock::now();
+  fix_allocator_thresholds();  // before the DDS threads allocate
   const nlohmann::json sched = lock_memory_if_realtime(prog);
   nlohmann::json metrics = nlohmann::json::object();
   int rc = 0;

@@ -92,6 +92,11 @@ class NodeRuntime {
   nlohmann::json metrics_ = nlohmann::json::object();
 };
 
+/// Fixes glibc's allocator thresholds for a long-running node (run_node calls it first):
+/// blocks of 256 KiB and more, such as the DDS receive buffers, get their own mapping and go
+/// back to the system when freed, instead of staying in the heap for good (bench/soak.sh).
+void fix_allocator_thresholds();
+
 /// The realtime loop of a node of this scenario: period plant.dt_s, the given phase, the
 /// run's epoch (UVMS_EPOCH_NS), realtime.input_wait_us.
 RateLoopOptions loop_options(const config::Scenario& s, double phase_us);

@@ -2,3 +2,8 @@ add_executable(rate_loop_test rate_loop_test.cpp)
 target_link_libraries(rate_loop_test PRIVATE uvms_node GTest::gtest_main)
 uvms_target_defaults(rate_loop_test)
 gtest_discover_tests(rate_loop_test)
+
+add_executable(allocator_test allocator_test.cpp)
+target_link_libraries(allocator_test PRIVATE uvms_node GTest::gtest_main)
+uvms_target_defaults(allocator_test)
+gtest_discover_tests(allocator_test)
