@@ -9,9 +9,9 @@
 #    (recorder, plant, observer, controller, optimiser); samples each process's RssAnon
 #    (/proc/PID/status) every --interval seconds (default 5).
 # 2. Prints per process: RssAnon at 1 min and at the end, and the least-squares slope after
-#    the first minute (MB per minute; SQLite's page cache and the DDS pools fill in the first
-#    minute, which is not a leak), and the growth from the first minute to 10 s before the end
-#    (target <= 1 MB; the figures a node computes as it stops are not counted).
+#    the first minute (MB per minute; the DDS pools fill in the first minute, which is not a
+#    leak), and the growth from the first minute to 10 s before the end (target <= 1 MB; the
+#    figures a node computes as it stops are not counted).
 # 3. The recording against every writer's own count (summary.json recording_check) and the
 #    samples the recorder lost (target 0).
 # With --stall T:D,...: the recorder is stopped (SIGSTOP) at T seconds for D seconds (D < 1 s,

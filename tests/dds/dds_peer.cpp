@@ -3,6 +3,9 @@
 //   dds_peer echo   DOMAIN PROFILES IDLE_S   : republishes every catalogue topic X on echo/X
 //                                              until nothing arrived for IDLE_S seconds
 //   dds_peer stream DOMAIN PROFILES N RATE_HZ: publishes uvms/state seq 1..N at RATE_HZ
+//   dds_peer read   DOMAIN PROFILES IDLE_S   : takes uvms/state (reliable, every sample) until
+//                                              nothing arrived for IDLE_S seconds after the
+//                                              first; prints "dds_peer: read N"
 #include <chrono>
 #include <cstdio>
 #include <functional>
@@ -82,11 +85,27 @@ int run_stream(ud::Participant& p, long n, double rate_hz) {
   return w.failed() == 0 ? 0 : 4;
 }
 
+int run_read(ud::Participant& p, double idle_s) {
+  ud::Reader<uvms::State> r(p, ud::topics::kState, ud::topics::kState.reader_all_profile);
+  std::uint64_t n = 0;
+  const auto idle = std::chrono::duration<double>(idle_s);
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  for (;;) {
+    const auto now = std::chrono::steady_clock::now();
+    if (n > 0 ? now - last >= idle : now - start >= 30s) break;
+    if (r.wait(100ms) != ud::WaitResult::kReady) continue;
+    if (r.take_all([&](const uvms::State&) { ++n; }) > 0) last = std::chrono::steady_clock::now();
+  }
+  std::printf("dds_peer: read %llu\n", static_cast<unsigned long long>(n));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 5) {
-    std::fprintf(stderr, "usage: dds_peer echo|stream DOMAIN PROFILES ...\n");
+    std::fprintf(stderr, "usage: dds_peer echo|stream|read DOMAIN PROFILES ...\n");
     return 64;
   }
   try {
@@ -98,6 +117,7 @@ int main(int argc, char** argv) {
                        .cyclone_config_file = profiles.parent_path() / "cyclonedds.xml",
                        .name = "dds_peer"});
     if (mode == "echo") return run_echo(p, std::stod(argv[4]));
+    if (mode == "read") return run_read(p, std::stod(argv[4]));
     if (mode == "stream" && argc >= 6) return run_stream(p, std::stol(argv[4]), std::stod(argv[5]));
     std::fprintf(stderr, "dds_peer: bad arguments\n");
     return 64;

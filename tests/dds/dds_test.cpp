@@ -4,6 +4,8 @@
 
 #include <sys/wait.h>
 
+#include <csignal>
+
 #include <atomic>
 #include <future>
 #include <thread>
@@ -134,6 +136,49 @@ TEST_P(CrossVendor, ReliableStreamOf5000SamplesAt1kHzArrivesCompleteAndInOrder) 
 }
 
 INSTANTIATE_TEST_SUITE_P(DdsLayer, CrossVendor, kAllPairs, pair_name);
+
+TEST_P(EachVendor, AStalledReaderNeitherBlocksNorLosesAStreamWithinTheWritersHistory) {
+  // A reader that stops answering for a while (a recorder or an optimiser descheduled on a
+  // busy machine) must not hold up a 1 kHz loop's writer, nor cost it samples: a reliable
+  // writer may block for max_blocking_time (100 ms in the profile) or refuse the sample once
+  // its history or unacknowledged bytes run out. 900 samples are written at once with the
+  // reader stopped (SIGSTOP), within the writer's history of 1000: every write is accepted,
+  // and the reader gets every sample once it runs again.
+  const ud::Vendor vendor = GetParam();
+  ut::DomainLease lease;
+  const auto dir = ut::fresh_dir("stalled_reader");
+  ud::Participant p(options(lease.domain(), vendor));
+  ud::Writer<uvms::State> w(p, ud::topics::kState);
+  ut::ChildProcess peer({(ut::bin_dir() / "dds_peer").string(), "read",
+                         std::to_string(lease.domain()), ut::profiles_file().string(), "3"},
+                        dir / "peer.log", {peer_env(vendor)});
+  ASSERT_EQ(w.wait_for_readers(1, 20s), ud::WaitResult::kReady);
+  uvms::State s;
+  s.seq(1);
+  ASSERT_TRUE(w.write(s));
+  ASSERT_TRUE(w.wait_for_acknowledgments(20s));
+  peer.signal(SIGSTOP);
+  constexpr std::uint64_t kStalled = 900;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::uint64_t i = 2; i <= kStalled + 1; ++i) {
+    s.seq(i);
+    w.write(s);
+  }
+  const double write_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  peer.signal(SIGCONT);
+  std::printf("%llu writes to a stalled reader in %.1f ms\n",
+              static_cast<unsigned long long>(kStalled), write_ms);
+  EXPECT_EQ(w.failed(), 0u) << "of " << kStalled << " writes to a stalled reader were refused, in "
+                            << write_ms << " ms";
+  EXPECT_TRUE(w.wait_for_acknowledgments(20s));
+  const auto status = peer.wait(30s);
+  ASSERT_TRUE(status.has_value());
+  const std::string log = ut::read_file(dir / "peer.log");
+  EXPECT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 0) << log;
+  EXPECT_NE(log.find("dds_peer: read " + std::to_string(kStalled + 1) + "\n"), std::string::npos)
+      << log;
+}
 
 TEST_P(EachVendor, ShutdownWakesAWaitingReader) {
   ut::DomainLease lease;
