@@ -163,7 +163,7 @@ int main(int argc, char** argv) {
   app.add_option("--from-step", from_step, "start at this state seq");
   app.add_option("--for-steps", for_steps, "states to write for");
   app.add_option("--for-s", for_s, "or: seconds of wall clock to write for");
-  app.add_option("--every", every, "write at every Nth state (1: each)")
+  app.add_option("--every", every, "one round per N states at most (1: each)")
       ->check(CLI::PositiveNumber);
   app.add_option("--timeout-s", timeout_s, "give up when no state comes for this long");
   app.add_flag("--impersonate", impersonate, "claim the topic's role in the run (USER_DATA)");
@@ -286,7 +286,10 @@ int main(int argc, char** argv) {
       }
       if (next_state(20ms)) last = std::chrono::steady_clock::now();
       if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout_s)) break;
-      if (seq == sent_at || (seq - start) % every != 0) continue;
+      // At most one round per `every` states, counted from the last round: a rogue that the
+      // machine wakes late sees the newest state only, and a parity rule (seq - start) % every
+      // lost every second wake-up.
+      if (sent_at != ~0ULL && seq < sent_at + every) continue;
       sent_at = seq;
       const Kind k = mix ? cycle[rounds % 4] : *kind;
       for (auto& w : writers) w->write(k, seq, settings);
