@@ -36,7 +36,7 @@ void HealthPublisher::set_state(uvms::NodeState state, const std::string& text) 
   cv_.notify_all();
 }
 
-void HealthPublisher::publish() {
+void HealthPublisher::fill() {
   sample_.seq(sample_.seq() + 1);
   sample_.state_seq(state_seq_);
   sample_.t_ns(t_ns_);
@@ -46,15 +46,21 @@ void HealthPublisher::publish() {
   sample_.stale_inputs(stale_inputs);
   sample_.backlog(backlog);
   sample_.text(text_.substr(0, uvms::kHealthTextSize - 1));
-  writer_.write(sample_);
 }
 
 void HealthPublisher::run() {
   std::unique_lock lk(m_);
   for (;;) {
-    publish();
+    fill();
     changed_ = false;
-    if (stop_) return;
+    const bool stop = stop_;
+    // The write happens without the lock: a loop's set_state() (a 1 kHz thread, when its input
+    // is late) must never wait on a DDS write, which a reliable writer may block for its
+    // max_blocking_time (100 ms).
+    lk.unlock();
+    writer_.write(sample_);
+    lk.lock();
+    if (stop) return;
     cv_.wait_for(lk, period_, [&] { return changed_ || stop_; });
   }
 }

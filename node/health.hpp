@@ -47,11 +47,11 @@ class HealthPublisher {
   std::atomic<std::uint64_t> backlog{0};
 
  private:
-  void publish();
+  void fill();  ///< the next sample from the state, under m_
   void run();
 
   Writer<uvms::Health> writer_;
-  uvms::Health sample_;
+  uvms::Health sample_;  ///< the health thread's only
   std::chrono::milliseconds period_;
   std::atomic<uvms::NodeState> state_{uvms::NODE_STARTING};
   std::atomic<std::int64_t> t_ns_{0};
