@@ -29,6 +29,8 @@
 #include <type_traits>
 #include <vector>
 
+#include <sched.h>
+
 #include <CLI/CLI.hpp>
 
 #include "dds/endpoint.hpp"
@@ -152,6 +154,7 @@ int main(int argc, char** argv) {
   std::uint64_t from_step = 0, for_steps = 1000, every = 1;
   double for_s = 0, timeout_s = 60;
   bool impersonate = false, blind = false;
+  int fifo = 0;
   std::string security_dir, identity, run_id;
   app.add_option("--domain", domain)->required();
   app.add_option("--vendor", vendor)->check(CLI::IsMember({"fastdds", "cyclonedds"}));
@@ -173,7 +176,18 @@ int main(int argc, char** argv) {
                "do not follow uvms/state: write at 1 kHz for --for-s seconds from the start");
   app.add_option("--security-dir", security_dir);
   app.add_option("--identity", identity, "certificate name in --security-dir");
+  app.add_option("--sched-fifo", fifo,
+                 "run on SCHED_FIFO at this priority (1-99): an attacker that is not starved "
+                 "by the graph's other processes on a busy machine")
+      ->check(CLI::Range(1, 99));
   CLI11_PARSE(app, argc, argv);
+  if (fifo > 0) {
+    const sched_param sp{.sched_priority = fifo};
+    if (::sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+      std::fprintf(stderr, "uvms-rogue: warning: SCHED_FIFO %d refused; running on the default\n",
+                   fifo);
+    }
+  }
   const bool mix = kind_name == "mix";
   if (blind && (mix || for_s <= 0)) {
     std::fprintf(stderr, "uvms-rogue: --blind needs --for-s and a --kind other than mix\n");
