@@ -159,9 +159,9 @@ TEST(Rogue, BadSamplesOnEveryTopicAreRefusedAndTheLockstepRunIsBitIdentical) {
 // state_seq run ahead of the run, from a writer of no identity. The commands are foreign (never
 // applied, never stale), the estimates refused; the arm holds as without the rogues.
 // The rogues run on SCHED_FIFO 1, below the loops: on sched other, a saturated machine woke them
-// 50-250 times in the 2 s, too few rounds for the attack. At 250 Hz each: at 500 Hz each, once
-// they got the CPU, the graph's Fast DDS observer and controller overran 2,000 periods on this
-// 2-core machine and the arm left by 7 mm, a test of the machine, not of the refusal.
+// 50-250 times in the 2 s, too few rounds for the attack. They write at 250 Hz each: at 500 Hz,
+// once they got the CPU, the graph's Fast DDS observer and controller overran 2,000 periods on
+// this 2-core machine and the arm left by 7 mm, a test of the machine, not of the refusal.
 TEST(Rogue, ForeignCommandsAndNanEstimatesInRealtimeLeaveNoStaleStreamAndTheArmHolds) {
   const std::vector<std::string> sets{"clock=realtime", "duration_s=8"};
   const RunResult base = run("rogue-rt-base", sets, {});
